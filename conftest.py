@@ -1,5 +1,7 @@
 """Test-wide settings: fixed NumPy print options for doctests, hypothesis profile."""
 
+import importlib.util
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, settings
@@ -14,3 +16,11 @@ settings.load_profile("garment")
 def _doctest_print_options(doctest_namespace):
     np.set_printoptions(precision=8, suppress=False, linewidth=75)
     doctest_namespace["np"] = np
+
+
+# The physics engine is an optional extra: without it, the two modules that import it are
+# not collected (their doctests), and the tests that need it skip (tests/sim).
+collect_ignore = []
+if importlib.util.find_spec("newton") is None:
+    collect_ignore += ["src/garment_perception/sim/cloth.py",
+                       "src/garment_perception/sim/scenarios.py"]

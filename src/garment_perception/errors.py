@@ -14,6 +14,8 @@ __all__ = [
     "DegenerateContourError",
     "InvalidDepthError",
     "DatasetError",
+    "MissingDependencyError",
+    "SimulationError",
 ]
 
 
@@ -51,3 +53,11 @@ class InvalidDepthError(GarmentPerceptionError, ValueError):
 
 class DatasetError(GarmentPerceptionError, ValueError):
     """A dataset folder or its ``manifest.csv`` is missing or malformed."""
+
+
+class MissingDependencyError(GarmentPerceptionError, ImportError):
+    """An optional extra (for example the physics engine, ``[sim]``) is not installed."""
+
+
+class SimulationError(GarmentPerceptionError, RuntimeError):
+    """A physics simulation failed its sanity checks (exploded, stretched, did not settle)."""

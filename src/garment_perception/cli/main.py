@@ -11,6 +11,7 @@ from pathlib import Path
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from garment_perception import __version__
@@ -21,6 +22,9 @@ app = typer.Typer(help="Perception for laundry robots.", no_args_is_help=True,
 bench_app = typer.Typer(help="Accuracy and speed benchmarks (print a table, write JSON).",
                         no_args_is_help=True)
 app.add_typer(bench_app, name="bench")
+simulate_app = typer.Typer(
+    help="Simulated cloth with exact ground truth (needs the [sim] extra).", no_args_is_help=True)
+app.add_typer(simulate_app, name="simulate")
 
 console = Console()
 err_console = Console(stderr=True)
@@ -36,7 +40,9 @@ def _one_line_errors(func):
         try:
             return func(*args, **kwargs)
         except (GarmentPerceptionError, ValueError, OSError) as exc:
-            err_console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+            # escaped: a message may hold brackets ("garment-perception[sim]")
+            err_console.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False,
+                              soft_wrap=True)
             raise typer.Exit(1) from None
 
     return wrapper
@@ -97,7 +103,7 @@ def bench_retrieval(
                   f"{result.seconds:.1f}")
     console.print(table)
     for f in result.failures:
-        err_console.print(f"skipped {f['file']}: {f['error']}", highlight=False)
+        err_console.print(f"skipped {f['file']}: {escape(f['error'])}", highlight=False)
     _write_json(json_out, result.to_dict())
 
 
@@ -206,3 +212,78 @@ def demo(
     console.print(table)
     console.print(f"picture of the correspondences: {picture}")
 
+
+
+def _one_sample(kind: str, seed: int, out: Path, options: dict) -> None:
+    from garment_perception.sim.dataset import simulate_sample
+
+    row = simulate_sample(kind, 0, seed=seed, out=out, attempts=1, options=options)
+    if "error" in row:
+        raise GarmentPerceptionError(row["error"])
+    meta = row["meta"]
+    folder = out / Path(row["file"]).parent
+    console.print(f"{meta['scenario']} {meta['garment']}: max edge strain "
+                  f"{100 * meta['max_edge_strain']:.1f} %, simulated in {row['simulate_s']} s; "
+                  f"wrote {folder}", highlight=False)
+
+
+@simulate_app.command("towel")
+@_one_line_errors
+def simulate_towel_command(
+    out: Path = typer.Option(Path("towel-sample"), help="Folder for the sample."),
+    seed: int = typer.Option(0, help="Seed of size, material, grasp and camera."),
+    variant: str = typer.Option(None, help="corner | regrasp (default: drawn)."),
+):
+    """One towel hanging from a gripper: depth, RGB, mask, ground truth, edge graph."""
+    _one_sample("towel", seed, out, {"variant": variant} if variant else {})
+
+
+@simulate_app.command("lowest-point")
+@_one_line_errors
+def simulate_lowest_point_command(
+    out: Path = typer.Option(Path("lowest-point-sample"), help="Folder for the sample."),
+    seed: int = typer.Option(0, help="Seed of the garment, material and first grasp."),
+    garment: str = typer.Option(None, help="tshirt | longsleeve | trousers | shorts | skirt."),
+):
+    """One garment through the lowest-point regrasp sequence, every step recorded."""
+    _one_sample("lowest-point", seed, out, {"garment": garment} if garment else {})
+
+
+@simulate_app.command("folded")
+@_one_line_errors
+def simulate_folded_command(
+    out: Path = typer.Option(Path("folded-sample"), help="Folder for the sample."),
+    seed: int = typer.Option(0, help="Seed of the garment, fold axes and camera."),
+    garment: str = typer.Option(None, help="towel or a garment type (default: drawn)."),
+    folds: int = typer.Option(None, help="1 or 2 (default: drawn)."),
+):
+    """One garment lying on a table, folded once or twice, seen from above."""
+    options = {k: v for k, v in (("garment", garment), ("folds", folds)) if v is not None}
+    _one_sample("folded", seed, out, options)
+
+
+@simulate_app.command("dataset")
+@_one_line_errors
+def simulate_dataset_command(
+    kind: str = typer.Option(..., help="towel | lowest-point | folded."),
+    n: int = typer.Option(..., help="Number of samples."),
+    out: Path = typer.Option(..., help="Dataset folder (manifest.csv goes here)."),
+    seed: int = typer.Option(0, help="Dataset seed; the same seed writes the same data."),
+    jobs: int = typer.Option(None, help="Worker processes (default: all cores)."),
+    attempts: int = typer.Option(3, help="Simulations per sample before giving up on it."),
+):
+    """Simulate N samples with a progress bar; write manifest.csv and summary.json."""
+    from garment_perception.bench._parallel import default_jobs
+    from garment_perception.sim.dataset import generate_dataset
+
+    summary = generate_dataset(kind, n, seed=seed, out=out, jobs=jobs or default_jobs(),
+                               attempts=attempts)
+    strains = [float(r["max_edge_strain"]) for r in summary.rows]
+    worst = f", max edge strain {100 * max(strains):.1f} %" if strains else ""
+    console.print(f"wrote {len(summary.rows)} of {n} samples to {out} in "
+                  f"{summary.seconds:.0f} s; {summary.rejects} rejected and resimulated"
+                  f"{worst}", highlight=False)
+    for f in summary.failures:
+        err_console.print(f"failed sample {f['index']}: {escape(f['error'])}", highlight=False)
+    if not summary.rows:
+        raise typer.Exit(1)

@@ -1,0 +1,192 @@
+"""Write a simulated scene to disk as a sample: images, per-pixel ground truth, metadata.
+
+A sample folder holds ``depth_mm.png`` (uint16 millimetres, 0 = no return),
+``depth_noisy_mm.png`` (the same through
+:func:`~garment_perception.sim.camera.structured_light_noise`),
+``rgb.png`` (Lambert shading of a textured cloth), ``mask.png``, ``gt.npz``, ``meta.json``,
+``viz.png`` and, for towels, ``edge_graph.json``. Needs no physics engine: a
+:class:`~garment_perception.sim.scenarios.Scene`-like object is enough.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from garment_perception.sim.camera import structured_light_noise
+from garment_perception.sim.edge_graph import draw_edge_graph, towel_edge_graph
+from garment_perception.sim.render import Rendering, depth_to_millimetres, render
+
+__all__ = ["render_scene", "landmark_table", "shade_rgb", "write_sample"]
+
+VISIBLE_TOL = 0.01  # a point is visible when nothing lies more than 1 cm in front of it
+
+
+def render_scene(scene) -> Rendering:
+    """Render a scene's cloth from its camera (exact ray casting)."""
+    cam = scene.camera
+    return render(scene.vertices, scene.triangles, cam.K, width=cam.width, height=cam.height,
+                  camera_from_world=cam.camera_from_world)
+
+
+def landmark_table(scene, rendering: Rendering) -> dict:
+    """Every landmark and gripper: pattern uv, 3D position, pixel, and whether it is seen.
+
+    Parameters
+    ----------
+    scene : Scene
+        The simulated scene.
+    rendering : Rendering
+        Its rendering, for the visibility test.
+
+    Returns
+    -------
+    dict of str to dict
+        ``{"uv", "xyz", "pixel", "visible"}`` per landmark; a landmark is visible when its
+        pixel is in the image and the rendered depth there is within 1 cm of its own.
+    """
+    out = {}
+    for name, vertex in scene.landmarks.items():
+        point = scene.vertices[vertex]
+        out[name] = {"vertex": int(vertex), "uv": scene.uv[vertex].tolist(),
+                     "xyz": point.tolist(), **_seen(scene.camera, rendering, point)}
+    return out
+
+
+def _seen(camera, rendering, point) -> dict:
+    pixel, z = camera.project(point[None])
+    x, y = pixel[0]
+    xi, yi = int(round(x)), int(round(y))
+    inside = 0 <= xi < camera.width and 0 <= yi < camera.height and z[0] > 0
+    visible = False
+    if inside:
+        window = rendering.depth[max(0, yi - 1):yi + 2, max(0, xi - 1):xi + 2]
+        visible = bool(np.isfinite(window).any() and np.nanmin(window) > z[0] - VISIBLE_TOL)
+    return {"pixel": [float(x), float(y)], "in_image": bool(inside), "visible": visible}
+
+
+def shade_rgb(scene, rendering: Rendering, *, rng: np.random.Generator) -> np.ndarray:
+    """Shade a simple colour image: a striped Lambertian cloth in front of a plain wall.
+
+    Returns
+    -------
+    ndarray of shape (H, W, 3), uint8
+        RGB.
+    """
+    h, w = rendering.depth.shape
+    base = rng.uniform(60, 200, 3)
+    wall = rng.uniform(150, 230, 3)
+    img = np.empty((h, w, 3))
+    img[:] = wall * (0.9 + 0.1 * np.linspace(0, 1, w))[None, :, None]
+    hit = rendering.mask
+    if hit.any():
+        cam = scene.camera.camera_from_world
+        v = scene.vertices @ cam[:3, :3].T + cam[:3, 3]
+        t = scene.triangles[rendering.triangle[hit]]
+        n = np.cross(v[t[:, 1]] - v[t[:, 0]], v[t[:, 2]] - v[t[:, 0]])
+        n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-12
+        p = v[t].mean(axis=1)
+        lambert = np.abs((n * p).sum(1)) / (np.linalg.norm(p, axis=1) + 1e-12)
+        uv = rendering.interpolate(scene.triangles, scene.uv)[hit]
+        stripes = 0.8 + 0.2 * (np.sin(uv[:, 0] * 40.0) > 0)
+        colour = base * np.where(rendering.front[hit], 1.0, 0.8)[:, None]
+        img[hit] = colour * (0.25 + 0.75 * lambert)[:, None] * stripes[:, None]
+    img += rng.normal(0, 2.0, img.shape)
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+def _colour_depth(depth):
+    d = np.asarray(depth, dtype=np.float64)
+    out = np.zeros(d.shape + (3,), np.uint8)
+    ok = np.isfinite(d)
+    if ok.any():
+        lo, hi = np.nanmin(d), np.nanmax(d)
+        grey = (255 * (1 - (d[ok] - lo) / (hi - lo + 1e-9))).astype(np.uint8)
+        out[ok] = cv2.applyColorMap(grey[:, None], cv2.COLORMAP_TURBO)[:, 0, ::-1]
+    return out
+
+
+def _viz(scene, rendering, noisy, landmarks, graph):
+    h, w = rendering.depth.shape
+    uv = rendering.interpolate(scene.triangles, scene.uv)
+    uvimg = np.zeros((h, w, 3), np.uint8)
+    hit = rendering.mask
+    uvimg[hit, 0] = (255 * uv[hit, 0]).astype(np.uint8)
+    uvimg[hit, 1] = (255 * uv[hit, 1]).astype(np.uint8)
+    uvimg[hit, 2] = np.where(rendering.front[hit], 60, 200)
+    layers = cv2.applyColorMap((np.minimum(rendering.layers, 5) * 51).astype(np.uint8),
+                               cv2.COLORMAP_VIRIDIS)[..., ::-1].copy()
+    depth = _colour_depth(rendering.depth)
+    if graph is not None:
+        draw_edge_graph(depth, graph)
+    for item in landmarks.values():
+        if item["in_image"]:
+            x, y = (int(round(c)) for c in item["pixel"])
+            colour = (255, 255, 255) if item["visible"] else (255, 0, 255)
+            cv2.circle(depth, (x, y), 5, colour, 2)
+    panels = [depth, uvimg, layers, _colour_depth(noisy)]
+    labels = ["depth + landmarks", "pattern uv / side", "layers on ray", "noisy depth"]
+    for img, text in zip(panels, labels, strict=True):
+        cv2.putText(img, text, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1)
+    grid = np.vstack([np.hstack(panels[:2]), np.hstack(panels[2:])])
+    return cv2.resize(grid, (w, h), interpolation=cv2.INTER_AREA)
+
+
+def write_sample(scene, folder, *, noise_seed: int = 0, extra: dict | None = None) -> dict:
+    """Render a scene and write every file of a sample into ``folder``.
+
+    Parameters
+    ----------
+    scene : Scene
+        A settled scene (see :mod:`garment_perception.sim.scenarios`).
+    folder : str or path-like
+        Created if missing; existing files are replaced.
+    noise_seed : int
+        Seed of the sensor noise and the colours.
+    extra : dict, optional
+        More entries for ``meta.json`` (for example rejects and timings).
+
+    Returns
+    -------
+    dict
+        The metadata written to ``meta.json``.
+    """
+    root = Path(folder)
+    root.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(noise_seed)
+    rendering = render_scene(scene)
+    cam = scene.camera
+    noisy = structured_light_noise(rendering.depth, cam.K, rng=rng)
+    landmarks = landmark_table(scene, rendering)
+    grippers = {}
+    for name, held in scene.grippers.items():
+        point = scene.vertices[held].mean(axis=0)
+        grippers[name] = {"vertices": list(held), "uv": scene.uv[held].mean(0).tolist(),
+                          "xyz": point.tolist(), **_seen(cam, rendering, point)}
+    graph = None
+    if scene.garment == "towel" and scene.scenario.startswith("towel"):
+        graph = towel_edge_graph(scene, rendering, grippers)
+        (root / "edge_graph.json").write_text(json.dumps(graph, indent=1))
+    cv2.imwrite(str(root / "depth_mm.png"), depth_to_millimetres(rendering.depth))
+    cv2.imwrite(str(root / "depth_noisy_mm.png"), depth_to_millimetres(noisy))
+    cv2.imwrite(str(root / "mask.png"), rendering.mask.astype(np.uint8) * 255)
+    cv2.imwrite(str(root / "rgb.png"), shade_rgb(scene, rendering, rng=rng)[..., ::-1])
+    panel = np.where(rendering.mask, scene.panel[np.maximum(rendering.triangle, 0)], -1)
+    np.savez_compressed(
+        root / "gt.npz", depth=rendering.depth, triangle=rendering.triangle,
+        uv=rendering.interpolate(scene.triangles, scene.uv), front=rendering.front,
+        panel=panel.astype(np.int8), layers=rendering.layers, vertices=scene.vertices,
+        rest_vertices=scene.rest, triangles=scene.triangles, vertex_uv=scene.uv,
+        triangle_panel=scene.panel, K=cam.K, camera_from_world=cam.camera_from_world)
+    steps = [{k: v for k, v in s.items() if k != "vertices"} for s in scene.steps]
+    meta = {"scenario": scene.scenario, "garment": scene.garment, "params": scene.params,
+            "camera": cam.to_dict(), "grippers": grippers, "landmarks": landmarks,
+            "steps": steps, "fold_axis": scene.fold_axis, "max_edge_strain": scene.max_strain,
+            "max_edge_strain_away_from_grippers": scene.grip_free_strain,
+            "timings": scene.timings, **(extra or {})}
+    (root / "meta.json").write_text(json.dumps(meta, indent=1))
+    cv2.imwrite(str(root / "viz.png"), _viz(scene, rendering, noisy, landmarks, graph)[..., ::-1])
+    return meta

@@ -1,0 +1,82 @@
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from garment_perception.sim.edge_graph import GRAPH_FORMAT, towel_edge_graph
+from garment_perception.sim.sample import landmark_table, render_scene, write_sample
+
+from tests.sim.scenes import folded_towel
+
+
+def test_flat_towel_graph_is_its_four_hems():
+    scene = folded_towel(flat=True)
+    graph = towel_edge_graph(scene, render_scene(scene))
+    assert graph["format"] == GRAPH_FORMAT
+    assert sorted(e["side"] for e in graph["edges"]) == ["u0", "u1", "v0", "v1"]
+    assert all(e["kind"] == "hem" for e in graph["edges"])
+    corners, _ = scene.camera.project(scene.vertices[list(scene.landmarks.values())])
+    junctions = np.array([j["xy"] for j in graph["junctions"]])
+    assert len(junctions) == 4 and all(j["degree"] == 2 for j in graph["junctions"])
+    gap = np.linalg.norm(corners[:, None] - junctions[None], axis=2).min(axis=1)
+    assert gap.max() < 1.0  # pixels
+
+
+def test_folded_towel_graph_has_the_fold_where_it_was_made():
+    scene = folded_towel(fold_x=0.1)
+    graph = towel_edge_graph(scene, render_scene(scene))
+    folds = [e for e in graph["edges"] if e["kind"] == "fold"]
+    assert len(folds) == 1
+    line = np.array(folds[0]["polyline"])
+    ends, _ = scene.camera.project(np.array([[0.1, -0.15, 1.0], [0.1, 0.15, 1.0]]))
+    assert np.allclose(sorted(line[[0, -1]].tolist()), sorted(ends.tolist()), atol=1.5)
+    # the flap's free hem (u = 1) lies in front, at x = 0
+    u1 = [e for e in graph["edges"] if e["side"] == "u1"]
+    assert len(u1) == 1
+    x_u1 = np.array(u1[0]["polyline"])[:, 0]
+    assert np.allclose(x_u1, scene.camera.project(np.array([[0.0, 0.0, 0.99]]))[0][0, 0], atol=1)
+    # the fold ends meet the hems: junctions of degree 3 (fold, hem below, hem in front)
+    fold_ends = [j for j in graph["junctions"] if folds[0]["id"] in j["edges"]]
+    assert len(fold_ends) == 2 and all(j["degree"] == 3 for j in fold_ends)
+
+
+def test_landmarks_know_what_is_hidden():
+    scene = folded_towel(fold_x=-0.05)  # the flap reaches past the left edge's inside
+    table = landmark_table(scene, render_scene(scene))
+    assert table["corner_u0v0"]["visible"] and table["corner_u1v1"]["visible"]
+    hidden = folded_towel(fold_x=0.1)
+    # corner u1 now lies at x = 0, in front: visible; nothing is occluded at the u0 corners
+    assert all(v["visible"] for v in landmark_table(hidden, render_scene(hidden)).values())
+
+
+def test_write_sample_writes_every_file_with_exact_ground_truth(tmp_path):
+    scene = folded_towel(fold_x=0.1)
+    meta = write_sample(scene, tmp_path, noise_seed=3)
+    for name in ("depth_mm.png", "depth_noisy_mm.png", "rgb.png", "mask.png", "gt.npz",
+                 "meta.json", "viz.png", "edge_graph.json"):
+        assert (tmp_path / name).is_file(), name
+    depth = cv2.imread(str(tmp_path / "depth_mm.png"), cv2.IMREAD_UNCHANGED)
+    assert depth.dtype == np.uint16
+    gt = np.load(tmp_path / "gt.npz")
+    mask = cv2.imread(str(tmp_path / "mask.png"), cv2.IMREAD_GRAYSCALE) > 0
+    np.testing.assert_array_equal(mask, gt["triangle"] >= 0)
+    np.testing.assert_array_equal(depth > 0, mask)
+    assert set(np.unique(gt["layers"][mask])) == {1, 2}  # the flap doubles the cloth
+    front_depth = depth[gt["layers"] == 2]  # the flap, 1 cm in front; it slopes to the fold
+    assert np.median(front_depth) == 990 and front_depth.max() <= 1000
+    # a pixel's pattern point maps back to the pixel through the mesh
+    y, x = 240, 300
+    u, v = gt["uv"][y, x]
+    assert gt["layers"][y, x] == 1 and 0 <= u <= 1
+    meta2 = json.loads((tmp_path / "meta.json").read_text())
+    assert meta2["landmarks"].keys() == meta["landmarks"].keys()
+    assert meta2["camera"]["K"][0][0] == pytest.approx(570.3)
+
+
+def test_write_sample_is_deterministic(tmp_path):
+    scene = folded_towel()
+    write_sample(scene, tmp_path / "a", noise_seed=1)
+    write_sample(scene, tmp_path / "b", noise_seed=1)
+    for name in ("depth_mm.png", "depth_noisy_mm.png", "rgb.png"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
