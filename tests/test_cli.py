@@ -134,3 +134,32 @@ def test_synthetic_writes_a_dataset_the_benchmark_reads(tmp_path):
     assert len((tmp_path / "s" / "manifest.csv").read_text().splitlines()) == 13
     assert "per-class" in one_line_error(runner.invoke(
         app, ["synthetic", "--out", str(tmp_path / "t"), "--per-class", "0"]))
+
+
+def test_simulate_folded_and_bench_simulated(tmp_path):
+    r = runner.invoke(app, ["simulate", "folded", "--seed", "4", "--garment", "tshirt",
+                            "--folds", "2", "--out", str(tmp_path / "one")])
+    assert r.exit_code == 0, r.output
+    meta = json.loads((tmp_path / "one" / "meta.json").read_text())
+    assert meta["garment"] == "tshirt" and len(meta["fold_axis"]) == 2
+    data = tmp_path / "set"
+    r = runner.invoke(app, ["simulate", "dataset", "--kind", "folded", "--n", "3",
+                            "--out", str(data), "--jobs", "1"])
+    assert r.exit_code == 0, r.output
+    assert "wrote 3 of 3 samples" in r.output
+    r = runner.invoke(app, ["bench", "simulated", "--data", str(data), "--json",
+                            str(tmp_path / "s.json"), "--montage", str(tmp_path / "m.png")])
+    assert r.exit_code == 0, r.output
+    assert json.loads((tmp_path / "s.json").read_text())["n"] == 3
+    assert cv2.imread(str(tmp_path / "m.png")) is not None
+
+
+def test_simulate_bad_options_are_one_line(tmp_path):
+    r = runner.invoke(app, ["simulate", "folded", "--garment", "sock", "--out",
+                            str(tmp_path)])
+    assert "garment must be" in one_line_error(r)
+    r = runner.invoke(app, ["simulate", "dataset", "--kind", "heap", "--n", "2",
+                            "--out", str(tmp_path)])
+    assert "kind must be" in one_line_error(r)
+    r = runner.invoke(app, ["bench", "simulated", "--data", str(tmp_path)])
+    assert "manifest.csv" in one_line_error(r)

@@ -131,6 +131,40 @@ def bench_speed(
     _write_json(json_out, result.to_dict())
 
 
+@bench_app.command("simulated")
+@_one_line_errors
+def bench_simulated(
+    data: Path = typer.Option(..., help="A folder written by garment simulate dataset."),
+    json_out: Path = typer.Option(None, "--json", help="Write the summary here."),
+    montage_out: Path = typer.Option(None, "--montage", help="Write a montage PNG here."),
+    image: str = typer.Option("viz.png", help="Sample image to tile (viz.png, mask.png...)."),
+):
+    """Cost per sample, rejects, edge strain and layers of a simulated dataset."""
+    from garment_perception.bench.simulation import (
+        lowest_point_table,
+        montage,
+        summarise_dataset,
+    )
+
+    result = summarise_dataset(data)
+    if "lowest-point" in result["scenarios"]:
+        result["lowest_point"] = lowest_point_table(data)
+    table = Table(title=f"simulated dataset {data} ({result['n']} samples)")
+    table.add_column("measure")
+    table.add_column("value", justify="right")
+    for key in ("wall_s", "jobs", "rejects", "failures", "kernel_load_s_per_process",
+                "build_s", "simulate_s", "render_s", "max_edge_strain", "grip_free_strain",
+                "layers_p99", "landmarks_visible", "scenarios", "labels"):
+        table.add_row(key, str(result[key]))
+    console.print(table)
+    for row in result.get("lowest_point", []):
+        console.print(f"{row['sample']} {row['garment']:>10}: hanging length per step "
+                      f"{row['lengths']} m", highlight=False)
+    if montage_out is not None:
+        console.print(f"wrote {montage(data, montage_out, image=image)}")
+    _write_json(json_out, result)
+
+
 @app.command("match")
 @_one_line_errors
 def match_command(
@@ -217,11 +251,12 @@ def demo(
 def _one_sample(kind: str, seed: int, out: Path, options: dict) -> None:
     from garment_perception.sim.dataset import simulate_sample
 
-    row = simulate_sample(kind, 0, seed=seed, out=out, attempts=1, options=options)
+    row = simulate_sample(kind, 0, seed=seed, out=out, attempts=1, options=options,
+                          folder=out)
     if "error" in row:
         raise GarmentPerceptionError(row["error"])
     meta = row["meta"]
-    folder = out / Path(row["file"]).parent
+    folder = out
     console.print(f"{meta['scenario']} {meta['garment']}: max edge strain "
                   f"{100 * meta['max_edge_strain']:.1f} %, simulated in {row['simulate_s']} s; "
                   f"wrote {folder}", highlight=False)
@@ -271,13 +306,17 @@ def simulate_dataset_command(
     seed: int = typer.Option(0, help="Dataset seed; the same seed writes the same data."),
     jobs: int = typer.Option(None, help="Worker processes (default: all cores)."),
     attempts: int = typer.Option(3, help="Simulations per sample before giving up on it."),
+    garment: str = typer.Option(None, help="lowest-point / folded: a garment type, or "
+                                "'each' to cycle through the types (default: drawn)."),
+    variant: str = typer.Option(None, help="towel: corner | regrasp (default: drawn)."),
 ):
     """Simulate N samples with a progress bar; write manifest.csv and summary.json."""
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.sim.dataset import generate_dataset
 
+    options = {k: v for k, v in (("garment", garment), ("variant", variant)) if v}
     summary = generate_dataset(kind, n, seed=seed, out=out, jobs=jobs or default_jobs(),
-                               attempts=attempts)
+                               attempts=attempts, options=options)
     strains = [float(r["max_edge_strain"]) for r in summary.rows]
     worst = f", max edge strain {100 * max(strains):.1f} %" if strains else ""
     console.print(f"wrote {len(summary.rows)} of {n} samples to {out} in "

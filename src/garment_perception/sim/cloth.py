@@ -21,6 +21,8 @@ try:  # the engine is an optional extra
     import warp as wp
 
     wp.config.quiet = True
+    if hasattr(wp, "LOG_WARNING"):  # no "Module ... load took ... ms" line per kernel
+        wp.config.log_level = wp.LOG_WARNING
     import newton
     from newton import ParticleFlags
 except ImportError as exc:  # pragma: no cover - exercised by the no-extra test
@@ -30,7 +32,7 @@ except ImportError as exc:  # pragma: no cover - exercised by the no-extra test
 
 GRIP_STIFFENING = 3.0
 
-__all__ = ["Material", "ClothSimulation", "edge_strain", "mesh_edges"]
+__all__ = ["Material", "ClothSimulation", "edge_strain", "mesh_edges", "warm_up"]
 
 
 def mesh_edges(triangles) -> np.ndarray:
@@ -354,6 +356,19 @@ class ClothSimulation:
         raise SimulationError(f"cloth did not settle in {max_seconds:g} s (a vertex moved "
                               f"{1000 * moved:.1f} mm in the last 0.25 s)")
 
+    def check_final(self) -> None:
+        """Check every edge, the grippers' included, against the strain limit.
+
+        Raises
+        ------
+        SimulationError
+            If any edge is stretched beyond ``strain_limit`` (a spike at a gripper).
+        """
+        strain = self.max_strain()
+        if strain > self.strain_limit:
+            raise SimulationError(f"an edge at a gripper stretched by {100 * strain:.0f} % "
+                                  f"(limit {100 * self.strain_limit:.0f} %) at the end")
+
     def _check(self) -> None:
         q = self._state.particle_q.numpy()
         if not np.isfinite(q).all():
@@ -366,3 +381,25 @@ class ClothSimulation:
             raise SimulationError(f"an edge stretched by {100 * strain:.0f} % (limit "
                                   f"{100 * self.strain_limit:.0f} %) at t = {self.time:.2f} s")
 
+
+
+def warm_up() -> float:
+    """Load (or, the first time on a machine, compile) the engine's kernels.
+
+    Steps a tiny cloth once, so that the kernels a process needs are ready; warp caches
+    compiled kernels on disk (``~/.cache/warp``), so only the first run on a machine
+    compiles.
+
+    Returns
+    -------
+    float
+        Seconds taken.
+    """
+    t0 = time.perf_counter()
+    from garment_perception.sim.meshes import rectangle_mesh
+
+    rest, tri, _ = rectangle_mesh(0.1, 0.1, nx=2, ny=2)
+    sim = ClothSimulation(rest, tri, substeps=1, iterations=1)
+    sim.grasp("warm-up", rest[0])
+    sim.step()
+    return time.perf_counter() - t0

@@ -22,7 +22,8 @@ __all__ = ["KINDS", "DatasetSummary", "sample_seed", "simulate_sample", "generat
 
 KINDS = ("towel", "lowest-point", "folded")
 MANIFEST_COLUMNS = ("file", "label", "split", "scenario", "seed", "rejects", "max_edge_strain",
-                    "grip_free_strain", "simulate_s", "render_s", "reasons")
+                    "grip_free_strain", "warmup_s", "simulate_s", "render_s", "reasons")
+_warmed = False  # per worker process: kernels loaded
 
 
 def sample_seed(seed: int, index: int, attempt: int = 0) -> int:
@@ -73,7 +74,7 @@ def _simulate(kind, seed, options):
 
 
 def simulate_sample(kind: str, index: int, *, seed: int, out, attempts: int = 3,
-                    options: dict | None = None) -> dict:
+                    options: dict | None = None, folder=None) -> dict:
     """Simulate and write one sample, resimulating with the next seed when rejected.
 
     Parameters
@@ -89,7 +90,10 @@ def simulate_sample(kind: str, index: int, *, seed: int, out, attempts: int = 3,
     attempts : int
         Simulations tried before giving up on this sample.
     options : dict, optional
-        Keyword arguments of the scenario function (for example ``{"variant": "corner"}``).
+        Keyword arguments of the scenario function (for example ``{"variant": "corner"}``);
+        ``{"garment": "each"}`` cycles through the garment types by sample index.
+    folder : path-like, optional
+        Write the sample here instead of ``out / f"{index:04d}"``.
 
     Returns
     -------
@@ -100,21 +104,27 @@ def simulate_sample(kind: str, index: int, *, seed: int, out, attempts: int = 3,
 
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    options = dict(options or {})
+    if options.get("garment") == "each":  # cycle through the types, sample by sample
+        from garment_perception.sim.scene import GARMENTS
+
+        options["garment"] = GARMENTS[index % len(GARMENTS)]
     reasons = []
     for attempt in range(attempts):
         s = sample_seed(seed, index, attempt)
         try:
-            scene = _simulate(kind, s, options or {})
+            scene = _simulate(kind, s, options)
         except SimulationError as exc:
             reasons.append(f"seed {s}: {exc}")
             continue
         name = f"{index:04d}"
+        target = Path(folder) if folder is not None else Path(out) / name
         t0 = time.perf_counter()
-        meta = write_sample(scene, Path(out) / name, noise_seed=s,
+        meta = write_sample(scene, target, noise_seed=s,
                             extra={"rejects": attempt, "reject_reasons": reasons})
         render_s = time.perf_counter() - t0
         if kind == "lowest-point":
-            _write_steps(scene, Path(out) / name)
+            _write_steps(scene, target)
         return {"file": f"{name}/mask.png", "label": scene.garment,
                 "split": "test" if index % 5 == 4 else "train", "scenario": scene.scenario,
                 "seed": s, "rejects": attempt, "max_edge_strain": round(scene.max_strain, 4),
@@ -147,10 +157,19 @@ def _write_steps(scene, folder):
 
 
 def _job(args):
+    global _warmed
     kind, index, seed, out, attempts, options = args
     try:
-        return simulate_sample(kind, index, seed=seed, out=out, attempts=attempts,
-                               options=options)
+        warmup = 0.0
+        if not _warmed and kind != "folded":
+            from garment_perception.sim.cloth import warm_up
+
+            warmup = warm_up()
+            _warmed = True
+        row = simulate_sample(kind, index, seed=seed, out=out, attempts=attempts,
+                              options=options)
+        row["warmup_s"] = round(warmup, 2)
+        return row
     except GarmentPerceptionError as exc:  # a bad sample never stops the batch
         return {"index": index, "error": str(exc), "reasons": [str(exc)]}
 
@@ -202,6 +221,7 @@ def generate_dataset(kind: str, n: int, *, seed: int = 0, out, jobs: int = 1,
     summary = DatasetSummary(root, rows, failures, time.perf_counter() - t0)
     (root / "summary.json").write_text(json.dumps({
         "kind": kind, "n": n, "seed": seed, "jobs": jobs, "written": len(rows),
+        "warmup_s": round(sum(r.get("warmup_s", 0.0) for r in rows), 2),
         "rejects": summary.rejects, "failures": failures,
         "seconds": round(summary.seconds, 1)}, indent=1))
     return summary

@@ -141,6 +141,7 @@ def simulate_towel(seed: int, *, variant: str | None = None, cell: float = CELL)
         holder = "left"
         steps.append({"action": "regrasp-lowest", "gripper": "left", "vertex": lowest,
                       "uv": uv[lowest].tolist(), "length": _hanging_length(sim)})
+    sim.check_final()
     q = sim.positions
     camera = _hanging_camera(q, rng, grasp=sim.grippers[holder].position)
     return Scene(
@@ -214,6 +215,7 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     sim.settle(max_seconds=5.0)
     steps.append({"action": "spread", "gripper": free, "vertex": lowest,
                   "uv": uv[lowest].tolist(), "span": span, "length": _hanging_length(sim)})
+    sim.check_final()
     q = sim.positions
     grasp = sim.grippers[grippers[holder]].position
     camera = _hanging_camera(q, rng, grasp=grasp)
