@@ -127,11 +127,10 @@ class ClothSimulation:
         self.solver = newton.solvers.SolverVBD(
             model=self.model, iterations=iterations, particle_enable_self_contact=True,
             particle_self_contact_margin=thickness, particle_self_contact_gap=thickness,
-            deterministic=wp.DeterministicMode.RUN_TO_RUN,
-            # untiled kernels: faster on the CPU. Self-contact detection stays at the
-            # default (every iteration): detecting once per substep froze vertices in
-            # contact, and a gripper moving among layers tore the cloth beside it
-            particle_enable_tile_solve=False)
+            # Self-contact detection stays at the default (every iteration): detecting
+            # once per substep was 25 % faster but froze vertices in contact, and a
+            # gripper moving among layers then tore the cloth beside it
+            deterministic=wp.DeterministicMode.RUN_TO_RUN)
         self._state, self._next = self.model.state(), self.model.state()
         if start is not None:
             begin = np.asarray(start, dtype=np.float32)

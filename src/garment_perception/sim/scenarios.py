@@ -209,9 +209,10 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     lowest = int(np.argmin(q[:, 2]))
     span = min(length, 0.95 * float(np.linalg.norm(rest[top] - rest[lowest])))
     free = grippers[1 - holder]
-    sim.grasp(free, q[lowest])
+    sim.grasp(free, q[lowest], radius=0.0)  # a pinch, free to turn, as in a handover
     side = np.array([0.0, 1.0 if holder == 0 else -1.0, 0.0])
     sim.move({free: sim.grippers[grippers[holder]].position + side * span}, speed=SPEED)
+    sim.grasp(free, sim.grippers[free].position)
     sim.settle(max_seconds=5.0)
     steps.append({"action": "spread", "gripper": free, "vertex": lowest,
                   "uv": uv[lowest].tolist(), "span": span, "length": _hanging_length(sim)})
