@@ -92,7 +92,9 @@ def _regrasp_lowest(sim, holder, free):
     sim.move({free: [q[lowest, 0], q[lowest, 1], top[2]]}, speed=SPEED)
     # the gripper closes firmly: held by one vertex, the cloth would keep turning about it
     sim.grasp(free, sim.grippers[free].position)
-    sim.settle(max_seconds=5.0)
+    # longer than after the first lift: a regrasped cloth often creeps for a while, and
+    # three more seconds cost less than resimulating the sample
+    sim.settle(max_seconds=8.0)
     return lowest
 
 
