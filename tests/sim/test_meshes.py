@@ -66,3 +66,11 @@ def test_bad_arguments():
         panel_mesh([[0, 0], [1, 0], [0, 1]], spacing=0)
     with pytest.raises(ValueError, match="outline"):
         garment_mesh([[0, 0], [1, 0]], [0])
+
+
+@pytest.mark.parametrize(("seed", "spacing"), [(1, 0.03), (8, 0.035), (58, 0.035)])
+def test_a_chord_at_the_armpit_does_not_make_the_shell_non_manifold(seed, spacing):
+    from garment_perception.sim.scene import garment_pattern
+
+    v, t, *_ = garment_pattern("tshirt", np.random.default_rng(seed), spacing)
+    assert edge_use(t)[2].max() == 2

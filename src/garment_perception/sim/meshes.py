@@ -213,6 +213,13 @@ def garment_mesh(outline, openings, *, spacing: float = 0.025, gap: float = 0.01
     sewn = np.ones(n, dtype=bool)
     sewn[:b] = ~on_open
     sewn[b:] = False
+    # an inner edge of the panel between two sewn boundary points (a chord at a concave
+    # corner) would be shared by four triangles once the panels are sewn: unsew one end
+    edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    keys, uses = np.unique(edges, axis=0, return_counts=True)
+    for i, j in keys[uses == 2]:
+        if j < b and sewn[i] and sewn[j]:
+            sewn[j] = False
     n_back_only = int((~sewn).sum())
     back_index = np.arange(n)  # the back panel's vertex for each front-panel point
     back_index[~sewn] = n + np.arange(n_back_only)
