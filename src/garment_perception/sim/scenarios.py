@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from garment_perception.errors import SimulationError
 from garment_perception.sim.camera import XTION_K, Camera, look_at
 from garment_perception.sim.cloth import ClothSimulation
 from garment_perception.sim.meshes import rectangle_mesh
@@ -60,16 +61,27 @@ def _hanging_length(sim):
     return float(top - q[:, 2].min())
 
 
-def _lift_clear(sim, name):
+def _rest(sim, seconds, strict):
+    """Settle; an intermediate step may go on unsettled (noted) when not ``strict``."""
+    try:
+        sim.settle(max_seconds=seconds)
+        return True
+    except SimulationError:
+        if strict:
+            raise
+        return False
+
+
+def _lift_clear(sim, name, *, settle=5.0, strict=True):
     """Lift a gripper until the cloth hangs free, then let it settle."""
     q = sim.positions
     reach = np.ptp(sim.rest, axis=0).max() * 1.2 + 0.1
     top = sim.grippers[name].position
     sim.move({name: top + [0.0, 0.0, max(0.0, q[:, 2].min() + reach - top[2])]}, speed=SPEED)
-    return sim.settle(max_seconds=5.0)
+    return _rest(sim, settle, strict)
 
 
-def _regrasp_lowest(sim, holder, free):
+def _regrasp_lowest(sim, holder, free, *, fall=1.5, settle=8.0, strict=True):
     """Hand over to the lowest point: pinch it, let go at the top, lift it.
 
     Moving either gripper while the other holds drags one of them through the layers
@@ -80,22 +92,24 @@ def _regrasp_lowest(sim, holder, free):
 
     Returns
     -------
-    int
+    lowest : int
         The vertex regrasped.
+    settled : bool
+        Whether the cloth came to rest in ``settle`` seconds (always True when
+        ``strict``, which raises otherwise).
     """
     q = sim.positions
     lowest = int(np.argmin(q[:, 2]))
     top = sim.grippers[holder].position.copy()
     sim.grasp(free, q[lowest], radius=0.0)
     sim.release(holder)
-    sim.run(1.5, air_damping=FALL_DAMPING)
+    sim.run(fall, air_damping=FALL_DAMPING)
     sim.move({free: [q[lowest, 0], q[lowest, 1], top[2]]}, speed=SPEED)
     # the gripper closes firmly: held by one vertex, the cloth would keep turning about it
     sim.grasp(free, sim.grippers[free].position)
     # longer than after the first lift: a regrasped cloth often creeps for a while, and
     # three more seconds cost less than resimulating the sample
-    sim.settle(max_seconds=8.0)
-    return lowest
+    return lowest, _rest(sim, settle, strict)
 
 
 def simulate_towel(seed: int, *, variant: str | None = None, cell: float = CELL) -> Scene:
@@ -139,7 +153,7 @@ def simulate_towel(seed: int, *, variant: str | None = None, cell: float = CELL)
                   "uv": uv[first].tolist(), "length": _hanging_length(sim)})
     holder = "right"
     if variant == "regrasp":
-        lowest = _regrasp_lowest(sim, "right", "left")
+        lowest, _ = _regrasp_lowest(sim, "right", "left")
         holder = "left"
         steps.append({"action": "regrasp-lowest", "gripper": "left", "vertex": lowest,
                       "uv": uv[lowest].tolist(), "length": _hanging_length(sim)})
@@ -157,7 +171,7 @@ def simulate_towel(seed: int, *, variant: str | None = None, cell: float = CELL)
 
 
 def simulate_lowest_point(seed: int, *, garment: str | None = None,
-                          max_regrasps: int = 4, spacing: float = 0.035) -> Scene:
+                          max_regrasps: int = 3, spacing: float = 0.05) -> Scene:
     """Simulate the lowest-point sequence on a garment, then spread it between two grippers.
 
     Grasp anywhere, regrasp the lowest point until the hanging length stops growing,
@@ -190,18 +204,22 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     first = int(rng.integers(len(rest)))
     grippers = ["right", "left"]
     sim.grasp("right", start[first])
-    _lift_clear(sim, "right")
+    # garments cost about four times a towel per frame (two panels in contact
+    # everywhere): intermediate steps settle for at most 3 s and go on if still creeping
+    settled = _lift_clear(sim, "right", settle=3.0, strict=False)
     steps = [{"action": "grasp", "gripper": "right", "vertex": first,
-              "uv": uv[first].tolist(), "length": _hanging_length(sim),
+              "uv": uv[first].tolist(), "length": _hanging_length(sim), "settled": settled,
               "vertices": sim.positions}]
     holder = 0
     for _ in range(max_regrasps):
         free = 1 - holder
-        lowest = _regrasp_lowest(sim, grippers[holder], grippers[free])
+        lowest, settled = _regrasp_lowest(sim, grippers[holder], grippers[free], fall=1.0,
+                                          settle=3.0, strict=False)
         holder = free
         steps.append({"action": "regrasp-lowest", "gripper": grippers[holder],
                       "vertex": lowest, "uv": uv[lowest].tolist(),
-                      "length": _hanging_length(sim), "vertices": sim.positions})
+                      "length": _hanging_length(sim), "settled": settled,
+                      "vertices": sim.positions})
         if steps[-1]["length"] - steps[-2]["length"] < 0.01:
             break
     # spread: the other gripper takes the lowest point and pulls it out sideways
