@@ -270,7 +270,7 @@ class ClothSimulation:
         self._check()
 
     def move(self, targets: dict[str, np.ndarray], *, speed: float = 0.4,
-             iterations: int | None = None) -> int:
+             iterations: int | None = None, air_damping: float | None = None) -> int:
         """Move grippers in straight lines to target points at ``speed`` m/s, together.
 
         Parameters
@@ -282,6 +282,8 @@ class ClothSimulation:
         iterations : int, optional
             Solver iterations per substep while moving (more keep the cloth near a
             loaded gripper from lagging behind it and stretching).
+        air_damping : float, optional
+            Damping rate, 1/s, while moving (default: the material's).
 
         Returns
         -------
@@ -300,7 +302,7 @@ class ClothSimulation:
             for k in range(frames):
                 frac = (ease[k + 1] - ease[k]) / self.frame_dt
                 self.step({n: (np.asarray(t, dtype=np.float64) - starts[n]) * frac
-                           for n, t in targets.items()})
+                           for n, t in targets.items()}, air_damping=air_damping)
         finally:
             self.solver.iterations = usual
         for n, t in targets.items():  # land exactly, whatever the rounding

@@ -25,6 +25,7 @@ from garment_perception.sim.scene import (
 __all__ = ["simulate_towel", "simulate_lowest_point"]
 
 SPEED = 0.3  # m/s, lifting a flat cloth
+GARMENT_STRAIN_LIMIT = 0.35
 FALL_DAMPING = 8.0  # 1/s, air damping while the cloth falls around a new pinch
 TABLE_Z = 0.8  # where a cloth lies before it is picked up, metres
 CELL = 0.035  # towel mesh size, metres: the cost grows with the vertex count
@@ -72,16 +73,24 @@ def _rest(sim, seconds, strict):
         return False
 
 
-def _lift_clear(sim, name, *, settle=5.0, strict=True):
-    """Lift a gripper until the cloth hangs free, then let it settle."""
+def _lift_clear(sim, name, *, settle=5.0, strict=True, close=False, air_damping=None):
+    """Lift a gripper until the cloth hangs free, then let it settle.
+
+    With ``close``, the gripper is a one-vertex pinch while it lifts (the cloth turns
+    about it) and closes on a patch at the top.
+    """
     q = sim.positions
     reach = np.ptp(sim.rest, axis=0).max() * 1.2 + 0.1
     top = sim.grippers[name].position
-    sim.move({name: top + [0.0, 0.0, max(0.0, q[:, 2].min() + reach - top[2])]}, speed=SPEED)
+    sim.move({name: top + [0.0, 0.0, max(0.0, q[:, 2].min() + reach - top[2])]}, speed=SPEED,
+             air_damping=air_damping)
+    if close:
+        sim.grasp(name, sim.grippers[name].position)
     return _rest(sim, settle, strict)
 
 
-def _regrasp_lowest(sim, holder, free, *, fall=1.5, settle=8.0, strict=True):
+def _regrasp_lowest(sim, holder, free, *, fall=1.5, settle=8.0, strict=True,
+                    lift_damping=None):
     """Hand over to the lowest point: pinch it, let go at the top, lift it.
 
     Moving either gripper while the other holds drags one of them through the layers
@@ -104,7 +113,8 @@ def _regrasp_lowest(sim, holder, free, *, fall=1.5, settle=8.0, strict=True):
     sim.grasp(free, q[lowest], radius=0.0)
     sim.release(holder)
     sim.run(fall, air_damping=FALL_DAMPING)
-    sim.move({free: [q[lowest, 0], q[lowest, 1], top[2]]}, speed=SPEED)
+    sim.move({free: [q[lowest, 0], q[lowest, 1], top[2]]}, speed=SPEED,
+             air_damping=lift_damping)
     # the gripper closes firmly: held by one vertex, the cloth would keep turning about it
     sim.grasp(free, sim.grippers[free].position)
     # longer than after the first lift: a regrasped cloth often creeps for a while, and
@@ -200,13 +210,24 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     start = rest + [0.0, 0.0, TABLE_Z]
     start[:, 2] += _crumple(rest[:, :2], rng, 0.01)
     material = Material.sample(rng, kind="garment")
-    sim = ClothSimulation(rest, triangles, material, start=start)
-    first = int(rng.integers(len(rest)))
+    # a looser stretch bound than for towels: lifting a garment's pinched lowest point
+    # stretched the edges beside the pinch by 26 to 29 % in every trial we looked at
+    sim = ClothSimulation(rest, triangles, material, start=start,
+                          strain_limit=GARMENT_STRAIN_LIMIT)
+    # from above, as a robot does: a vertex of the front panel (on top); pulling a back
+    # panel vertex up drags it through the front panel
+    top_layer = np.unique(triangles[panel == 0])
+    first = int(top_layer[rng.integers(len(top_layer))])
     grippers = ["right", "left"]
-    sim.grasp("right", start[first])
+    # a pinch first: a rigid patch lifting a garment lying flat (both panels) tore it at
+    # the patch's border in 9 trials of 10
+    sim.grasp("right", start[first], radius=0.0)
     # garments cost about four times a towel per frame (two panels in contact
     # everywhere): intermediate steps settle for at most 3 s and go on if still creeping
-    settled = _lift_clear(sim, "right", settle=3.0, strict=False)
+    # and strong damping while lifting: with no table under it the rest of the garment
+    # drops and yanks the pinch (the table is left out: it costs contacts every step)
+    settled = _lift_clear(sim, "right", settle=3.0, strict=False, close=True,
+                          air_damping=FALL_DAMPING)
     steps = [{"action": "grasp", "gripper": "right", "vertex": first,
               "uv": uv[first].tolist(), "length": _hanging_length(sim), "settled": settled,
               "vertices": sim.positions}]
@@ -214,7 +235,8 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     for _ in range(max_regrasps):
         free = 1 - holder
         lowest, settled = _regrasp_lowest(sim, grippers[holder], grippers[free], fall=1.0,
-                                          settle=3.0, strict=False)
+                                          settle=3.0, strict=False,
+                                          lift_damping=FALL_DAMPING)
         holder = free
         steps.append({"action": "regrasp-lowest", "gripper": grippers[holder],
                       "vertex": lowest, "uv": uv[lowest].tolist(),
