@@ -86,9 +86,10 @@ class ClothSimulation:
 
     Notes
     -----
-    Cost per substep is O(V + T) plus the self-contact queries (a BVH, O(V log V));
-    on the CPU the engine's kernel-launch overhead dominates for meshes under a few
-    thousand vertices, so meshes are kept coarse (about 2.5 cm edges).
+    Cost per iteration is O(V + T) plus the self-contact queries (a BVH, O(V log V)),
+    and layers in contact add to it: on one CPU core a 200-vertex towel takes about
+    0.05-0.1 s per frame, a 340-vertex two-panel garment 0.25 s. Meshes are kept coarse
+    (3.5 cm towels, 5 cm garments).
     """
 
     def __init__(self, vertices, triangles, material: Material | None = None, *,
@@ -270,7 +271,7 @@ class ClothSimulation:
         self._check()
 
     def move(self, targets: dict[str, np.ndarray], *, speed: float = 0.4,
-             iterations: int | None = None, air_damping: float | None = None) -> int:
+             air_damping: float | None = None) -> int:
         """Move grippers in straight lines to target points at ``speed`` m/s, together.
 
         Parameters
@@ -279,9 +280,6 @@ class ClothSimulation:
             Gripper name to its end point.
         speed : float
             Mean speed, m/s.
-        iterations : int, optional
-            Solver iterations per substep while moving (more keep the cloth near a
-            loaded gripper from lagging behind it and stretching).
         air_damping : float, optional
             Damping rate, 1/s, while moving (default: the material's).
 
@@ -296,15 +294,10 @@ class ClothSimulation:
         # a cosine speed profile: starting or stopping at once jerks the cloth (a strain
         # spike at the patch border); mean speed ``speed``, peak pi/2 times that
         ease = (1 - np.cos(np.pi * np.arange(frames + 1) / frames)) / 2
-        usual = self.solver.iterations
-        self.solver.iterations = iterations or usual
-        try:
-            for k in range(frames):
-                frac = (ease[k + 1] - ease[k]) / self.frame_dt
-                self.step({n: (np.asarray(t, dtype=np.float64) - starts[n]) * frac
-                           for n, t in targets.items()}, air_damping=air_damping)
-        finally:
-            self.solver.iterations = usual
+        for k in range(frames):
+            frac = (ease[k + 1] - ease[k]) / self.frame_dt
+            self.step({n: (np.asarray(t, dtype=np.float64) - starts[n]) * frac
+                       for n, t in targets.items()}, air_damping=air_damping)
         for n, t in targets.items():  # land exactly, whatever the rounding
             self.grippers[n].position = np.asarray(t, dtype=np.float64)
         return frames
