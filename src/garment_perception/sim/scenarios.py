@@ -211,7 +211,7 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     start[:, 2] += _crumple(rest[:, :2], rng, 0.01)
     material = Material.sample(rng, kind="garment")
     # a looser stretch bound than for towels: lifting a garment's pinched lowest point
-    # stretched the edges beside the pinch by 26 to 29 % in every trial we looked at
+    # stretched the edges beside the pinch by 27 to 29 % in the two trials we looked at
     sim = ClothSimulation(rest, triangles, material, start=start,
                           strain_limit=GARMENT_STRAIN_LIMIT)
     # from above, as a robot does: a vertex of the front panel (on top); pulling a back
@@ -219,8 +219,8 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     top_layer = np.unique(triangles[panel == 0])
     first = int(top_layer[rng.integers(len(top_layer))])
     grippers = ["right", "left"]
-    # a pinch first: a rigid patch lifting a garment lying flat (both panels) tore it at
-    # the patch's border in 9 trials of 10
+    # a pinch first: with a rigid patch, 6 attempts of 10 stretched beyond the bound at
+    # the patch's border while lifting the garment from flat
     sim.grasp("right", start[first], radius=0.0)
     # garments cost about four times a towel per frame (two panels in contact
     # everywhere): intermediate steps settle for at most 3 s and go on if still creeping
