@@ -72,7 +72,7 @@ class ClothSimulation:
     start : array_like of shape (V, 3), optional
         Initial positions (a crumpled or folded placement of the same cloth).
     table : bool
-        Add a ground plane at z = 0.
+        Add a ground plane at z = 0. It can be taken away later (``table_contact``).
     fps, substeps, iterations : int
         Frame rate of the recorded motion, solver substeps per frame and VBD iterations
         per substep. With fewer than 50 iterations per frame the free corners of a
@@ -141,6 +141,9 @@ class ClothSimulation:
             self._next.particle_q.assign(begin)
         self._control = self.model.control()
         self._table = table
+        #: Whether the cloth collides with the table (set False once it hangs clear of
+        #: it: the contact query costs time every substep).
+        self.table_contact = table
         if table:
             self._pipeline = newton.CollisionPipeline(self.model)
             self._contacts = self._pipeline.contacts()
@@ -261,7 +264,7 @@ class ClothSimulation:
                 qd[g.vertices] = vel
             self._state.clear_forces()
             contacts = None
-            if self._table:
+            if self._table and self.table_contact:
                 self._pipeline.collide(self._state, self._contacts)
                 contacts = self._contacts
             self.solver.step(self._state, self._next, self._control, contacts, dt)

@@ -180,17 +180,57 @@ def simulate_towel(seed: int, *, variant: str | None = None, cell: float = CELL)
         grip_free_strain=sim.max_strain(away_from_grippers=True))
 
 
+def _hang_from_table(rest, triangles, material, start, held, *, span=None,
+                     settle=3.0, strict=False):
+    """Pick a garment up from the table by one or two of its vertices and let it hang.
+
+    Each gripper closes on a small patch around its vertex (both panels where they are
+    sewn) and rises above the table; with two grippers, they end ``span`` apart at the
+    same height, along the line that joined them on the table.
+
+    Returns
+    -------
+    sim : ClothSimulation
+    settled : bool
+    """
+    sim = ClothSimulation(rest, triangles, material, start=start, table=True,
+                          strain_limit=GARMENT_STRAIN_LIMIT)
+    names = ["right", "left"][:len(held)]
+    for name, v in zip(names, held, strict=True):
+        sim.grasp(name, start[v])
+    reach = np.ptp(rest, axis=0).max() * 1.2 + 0.1
+    flat = start[list(held)]
+    targets = {names[0]: flat[0] + [0.0, 0.0, reach]}
+    if len(held) == 2:
+        centre, along = flat.mean(axis=0), flat[1] - flat[0]
+        along = along / np.linalg.norm(along)
+        targets = {names[0]: centre - along * span / 2 + [0.0, 0.0, reach],
+                   names[1]: centre + along * span / 2 + [0.0, 0.0, reach]}
+        targets = {n: [t[0], t[1], reach] for n, t in targets.items()}
+    sim.move(targets, speed=SPEED)
+    sim.table_contact = False  # it hangs clear: the table costs a contact query per substep
+    return sim, _rest(sim, settle, strict)
+
+
 def simulate_lowest_point(seed: int, *, garment: str | None = None,
                           max_regrasps: int = 3, spacing: float = 0.05) -> Scene:
     """Simulate the lowest-point sequence on a garment, then spread it between two grippers.
 
     Grasp anywhere, regrasp the lowest point until the hanging length stops growing,
-    then spread two grippers.
+    then hold the top and the lowest point ``min(L, distance on the pattern)`` apart.
+
+    Each (re)grasp is simulated as a fresh pick-up of the new grasp point from the
+    garment lying flat on the table: the hanging shape is taken to depend on the grasp
+    point alone, the assumption of Cusumano-Towner et al.'s (2011) and Kita et al.'s
+    hanging models. A dynamic handover (let go at the top while holding the lowest
+    point) works for towels here but not for garments: the released garment falls over
+    the kinematic pinch and, lifted, the pinch pulls through the layers draped on it
+    (edges at the pinch stretched 145-1190 % in all four trials).
 
     Parameters
     ----------
     seed : int
-        Draws the garment, its proportions, material and first grasp.
+        Draws the garment, its proportions, material, placement and first grasp.
     garment : str, optional
         One of :data:`GARMENTS`; drawn when None.
     max_regrasps : int
@@ -202,71 +242,51 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     -------
     Scene
         The final, two-gripper state; ``steps`` holds the hanging length after each
-        (re)grasp and the last single-gripper state's vertex positions.
+        (re)grasp and each single-gripper state's vertex positions.
     """
     rng = np.random.default_rng(seed)
     garment = garment or GARMENTS[int(rng.integers(len(GARMENTS)))]
     rest, triangles, uv, panel, landmarks, outline = garment_pattern(garment, rng, spacing)
-    start = rest + [0.0, 0.0, TABLE_Z]
-    start[:, 2] += _crumple(rest[:, :2], rng, 0.01)
+    bumps = _crumple(rest[:, :2], rng, 0.01)
+    start = rest.copy()  # on the table; the panels keep their gap (coinciding layers
+    start[:, 2] += bumps - bumps.min() - rest[:, 2].min() + 0.006  # lock in the solver)
     material = Material.sample(rng, kind="garment")
-    # a looser stretch bound than for towels: lifting a garment's pinched lowest point
-    # stretched the edges beside the pinch by 27 to 29 % in the two trials we looked at
-    sim = ClothSimulation(rest, triangles, material, start=start,
-                          strain_limit=GARMENT_STRAIN_LIMIT)
-    # from above, as a robot does: a vertex of the front panel (on top); pulling a back
-    # panel vertex up drags it through the front panel
+    # from above, as a robot does: a vertex of the front panel (on top)
     top_layer = np.unique(triangles[panel == 0])
-    first = int(top_layer[rng.integers(len(top_layer))])
-    grippers = ["right", "left"]
-    # a pinch first: with a rigid patch, 6 attempts of 10 stretched beyond the bound at
-    # the patch's border while lifting the garment from flat
-    sim.grasp("right", start[first], radius=0.0)
-    # garments cost about four times a towel per frame (two panels in contact
-    # everywhere): intermediate steps settle for at most 3 s and go on if still creeping
-    # and strong damping while lifting: with no table under it the rest of the garment
-    # drops and yanks the pinch (the table is left out: it costs contacts every step)
-    settled = _lift_clear(sim, "right", settle=3.0, strict=False, close=True,
-                          air_damping=FALL_DAMPING)
-    steps = [{"action": "grasp", "gripper": "right", "vertex": first,
-              "uv": uv[first].tolist(), "length": _hanging_length(sim), "settled": settled,
-              "vertices": sim.positions}]
-    holder = 0
-    for _ in range(max_regrasps):
-        free = 1 - holder
-        lowest, settled = _regrasp_lowest(sim, grippers[holder], grippers[free], fall=1.0,
-                                          settle=3.0, strict=False,
-                                          lift_damping=FALL_DAMPING)
-        holder = free
-        steps.append({"action": "regrasp-lowest", "gripper": grippers[holder],
-                      "vertex": lowest, "uv": uv[lowest].tolist(),
+    grasp = int(top_layer[rng.integers(len(top_layer))])
+    steps, timings = [], {"build": 0.0, "simulate": 0.0}
+    for k in range(max_regrasps + 1):
+        sim, settled = _hang_from_table(rest, triangles, material, start, [grasp])
+        for key in timings:
+            timings[key] += sim.timings[key]
+        steps.append({"action": "grasp" if k == 0 else "regrasp-lowest", "gripper": "right",
+                      "vertex": grasp, "uv": uv[grasp].tolist(),
                       "length": _hanging_length(sim), "settled": settled,
                       "vertices": sim.positions})
-        if steps[-1]["length"] - steps[-2]["length"] < 0.01:
+        if k and steps[-1]["length"] - steps[-2]["length"] < 0.01:
             break
-    # spread: the other gripper takes the lowest point and pulls it out sideways
+        lowest = int(np.argmin(sim.positions[:, 2]))
+        if lowest == grasp:  # cannot happen for a hanging cloth, but never loop on it
+            break
+        grasp = lowest
     length = steps[-1]["length"]
-    q = sim.positions
-    top = sim.grippers[grippers[holder]].vertices[0]
-    lowest = int(np.argmin(q[:, 2]))
+    top = steps[-1]["vertex"]
+    lowest = int(np.argmin(steps[-1]["vertices"][:, 2]))
     span = min(length, 0.95 * float(np.linalg.norm(rest[top] - rest[lowest])))
-    free = grippers[1 - holder]
-    sim.grasp(free, q[lowest], radius=0.0)  # a pinch, free to turn, as in a handover
-    side = np.array([0.0, 1.0 if holder == 0 else -1.0, 0.0])
-    sim.move({free: sim.grippers[grippers[holder]].position + side * span}, speed=SPEED)
-    sim.grasp(free, sim.grippers[free].position)
-    sim.settle(max_seconds=5.0)
-    steps.append({"action": "spread", "gripper": free, "vertex": lowest,
+    sim, _ = _hang_from_table(rest, triangles, material, start, [top, lowest], span=span,
+                              settle=5.0, strict=True)
+    for key in timings:
+        timings[key] += sim.timings[key]
+    steps.append({"action": "spread", "gripper": "left", "vertex": lowest,
                   "uv": uv[lowest].tolist(), "span": span, "length": _hanging_length(sim)})
     sim.check_final()
     q = sim.positions
-    grasp = sim.grippers[grippers[holder]].position
-    camera = _hanging_camera(q, rng, grasp=grasp)
+    camera = _hanging_camera(q, rng, grasp=sim.grippers["right"].position)
     return Scene(
         scenario="lowest-point", garment=garment, vertices=q, rest=rest, triangles=triangles,
         uv=uv, panel=panel, camera=camera, landmarks=landmarks,
         grippers={n: g.vertices.tolist() for n, g in sim.grippers.items()},
         params={"seed": seed, "outline": outline.tolist(), "spacing": spacing,
                 "material": material.to_dict()},
-        steps=steps, timings=dict(sim.timings), max_strain=sim.max_strain(),
+        steps=steps, timings=timings, max_strain=sim.max_strain(),
         grip_free_strain=sim.max_strain(away_from_grippers=True))
