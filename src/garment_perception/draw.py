@@ -9,7 +9,8 @@ import numpy as np
 
 from garment_perception.errors import BadImageError
 
-__all__ = ["draw_match", "save_image"]
+__all__ = ["draw_match", "draw_classification", "draw_confusion", "draw_contour_sheet",
+           "save_image"]
 
 
 def draw_match(match, *, size: int = 360, every: int = 3, title: str | None = None):
@@ -51,6 +52,133 @@ def draw_match(match, *, size: int = 360, every: int = 3, title: str | None = No
         title = f"{match.method}: cost {match.cost:.4f}{flip}"
     cv2.putText(canvas, title, (10, h - 14), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 1,
                 cv2.LINE_AA)
+    return canvas
+
+
+def draw_classification(image, result, *, mask=None, every: int = 4):
+    """Draw a classification on the photo: mask, outline, matched prototype, correspondences.
+
+    The prototype is placed onto the garment by the similarity transform (rotation,
+    uniform scale, shift) that best maps its matched points onto the garment's.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W, 3) uint8 or (H, W) bool
+        The photo (or the mask alone).
+    result : garment_perception.recognition.Classification
+        What :func:`~garment_perception.recognition.classify` returned.
+    mask : ndarray of shape (H, W), bool, optional
+        The garment mask, tinted.
+    every : int
+        Draw every ``every``-th correspondence line.
+
+    Returns
+    -------
+    ndarray of shape (H, W, 3), uint8
+        RGB picture: outline green, prototype magenta, correspondences yellow.
+    """
+    img = np.asarray(image)
+    canvas = (np.where(img, 255, 0).astype(np.uint8)[:, :, None].repeat(3, 2)
+              if img.ndim == 2 else img[:, :, :3].astype(np.uint8).copy())
+    if mask is not None:
+        m = np.asarray(mask, dtype=bool)
+        canvas[~m] = (canvas[~m] * 0.45).astype(np.uint8)
+    width = max(1, round(max(canvas.shape[:2]) / 250))
+    cv2.polylines(canvas, [_fixed(result.contour.points)], True, (40, 220, 40), width,
+                  cv2.LINE_AA, shift=4)
+    placed = _placed_prototype(result)
+    if placed is not None:
+        cv2.polylines(canvas, [_fixed(placed)], True, (230, 40, 230), width, cv2.LINE_AA,
+                      shift=4)
+        for i, j in result.pairs[:: max(1, every)]:
+            cv2.line(canvas, tuple(_fixed(result.points[i])[0, 0]),
+                     tuple(_fixed(placed[j])[0, 0]), (250, 220, 0), 1, cv2.LINE_AA, shift=4)
+    flip = ", mirrored" if result.mirrored else ""
+    text = f"{result.label} ({result.method} cost {result.cost:.3f}{flip})"
+    scale = max(0.5, canvas.shape[1] / 900)
+    for colour, thick in (((0, 0, 0), 4), ((255, 255, 255), 1)):
+        cv2.putText(canvas, text, (8, round(28 * scale)), cv2.FONT_HERSHEY_SIMPLEX, scale,
+                    colour, thick, cv2.LINE_AA)
+    return canvas
+
+
+def _placed_prototype(result):
+    """Move the prototype's sample points onto the garment by a fitted similarity."""
+    if len(result.pairs) < 3:
+        return None
+    src = result.prototype_points[result.pairs[:, 1]].astype(np.float32)
+    dst = result.points[result.pairs[:, 0]].astype(np.float32)
+    transform, _ = cv2.estimateAffinePartial2D(src, dst, method=cv2.LMEDS)
+    if transform is None:
+        return None
+    return result.prototype_points @ transform[:, :2].T + transform[:, 2]
+
+
+def draw_confusion(matrix, labels, *, cell: int = 70, title: str = ""):
+    """Draw a confusion matrix (rows: true type, columns: predicted), counts in the cells.
+
+    Parameters
+    ----------
+    matrix : array_like of shape (R, C), int
+        Counts; rows are true labels (the first R of ``labels``), columns predictions.
+    labels : sequence of str
+        Column labels (C of them); rows use the first R.
+    cell : int
+        Cell side in pixels.
+    title : str
+        Caption above the matrix.
+
+    Returns
+    -------
+    ndarray, uint8
+        RGB picture, cells shaded by the fraction of their row.
+    """
+    m = np.asarray(matrix, dtype=float)
+    rows, cols = m.shape
+    left, top = 130, 60
+    canvas = np.full((top + rows * cell + 20, left + cols * cell + 20, 3), 255, np.uint8)
+    frac = m / np.maximum(m.sum(axis=1, keepdims=True), 1)
+    font = cv2.FONT_HERSHEY_SIMPLEX
+    for r in range(rows):
+        for c in range(cols):
+            x, y = left + c * cell, top + r * cell
+            shade = int(255 - 200 * frac[r, c])
+            colour = (shade, shade, 255) if r != c else (shade, 255, shade)
+            cv2.rectangle(canvas, (x, y), (x + cell - 2, y + cell - 2), colour, -1)
+            cv2.putText(canvas, str(int(m[r, c])), (x + 8, y + cell // 2 + 6), font, 0.6,
+                        (0, 0, 0), 1, cv2.LINE_AA)
+        cv2.putText(canvas, labels[r][:12], (6, top + r * cell + cell // 2 + 6), font, 0.5,
+                    (0, 0, 0), 1, cv2.LINE_AA)
+    for c in range(cols):
+        cv2.putText(canvas, labels[c][:9], (left + c * cell + 2, top - 8), font, 0.45,
+                    (0, 0, 0), 1, cv2.LINE_AA)
+    cv2.putText(canvas, title or "rows: true type, columns: predicted", (6, 20), font, 0.5,
+                (0, 0, 0), 1, cv2.LINE_AA)
+    return canvas
+
+
+def draw_contour_sheet(contours, labels, *, size: int = 110, columns: int = 8):
+    """Draw outlines as thumbnails, one row per label.
+
+    Returns
+    -------
+    ndarray, uint8
+        RGB picture; each row starts with its label.
+    """
+    by_label = {}
+    for c, lab in zip(contours, labels, strict=True):
+        by_label.setdefault(lab, []).append(c)
+    lines = []
+    for lab, items in sorted(by_label.items()):
+        for start in range(0, len(items), columns):
+            lines.append((lab if start == 0 else "", items[start:start + columns]))
+    canvas = np.full((len(lines) * size, 110 + columns * size, 3), 255, np.uint8)
+    for r, (lab, items) in enumerate(lines):
+        cv2.putText(canvas, lab, (6, r * size + size // 2), cv2.FONT_HERSHEY_SIMPLEX, 0.5,
+                    (0, 0, 0), 1, cv2.LINE_AA)
+        for k, c in enumerate(items):
+            pts = _fit(c.points, size, 110 + k * size) + [0, r * size]
+            cv2.polylines(canvas, [_fixed(pts)], True, (40, 40, 160), 2, cv2.LINE_AA, shift=4)
     return canvas
 
 

@@ -326,3 +326,7 @@ def simulate_dataset_command(
         err_console.print(f"failed sample {f['index']}: {escape(f['error'])}", highlight=False)
     if not summary.rows:
         raise typer.Exit(1)
+
+
+# the recognition commands register themselves on `app` and `bench_app`
+from garment_perception.cli import recognition as _recognition  # noqa: E402, F401

@@ -51,7 +51,8 @@ class Dataset:
         return Dataset(self.root, tuple(p[0] for p in pairs), tuple(p[1] for p in pairs))
 
 
-def load_dataset(folder, *, label_column: str | None = None) -> Dataset:
+def load_dataset(folder, *, label_column: str | None = None, split: str | None = None,
+                 skip_unlabelled: bool = False) -> Dataset:
     """Read ``folder/manifest.csv``.
 
     Parameters
@@ -61,6 +62,11 @@ def load_dataset(folder, *, label_column: str | None = None) -> Dataset:
     label_column : str, optional
         The column holding the labels; by default ``label``, or ``class_id`` when the
         manifest has no ``label`` column (as Kimia-99's).
+    split : str, optional
+        Keep only the rows whose ``split`` column holds this value.
+    skip_unlabelled : bool
+        Skip rows with an empty label (a manifest may label only some of its files in a
+        column) instead of failing on them.
 
     Returns
     -------
@@ -89,17 +95,22 @@ def load_dataset(folder, *, label_column: str | None = None) -> Dataset:
         if label_column is None:
             label_column = "label" if "label" in columns or "class_id" not in columns else (
                 "class_id")
-        for needed in ("file", label_column):
+        for needed in ("file", label_column) + (("split",) if split is not None else ()):
             if needed not in columns:
                 raise DatasetError(f"{manifest}: no {needed!r} column (columns: {columns})")
         rows = list(reader)
     files, labels = [], []
     for line, row in enumerate(rows, start=2):
         f, lab = (row.get("file") or "").strip(), (row.get(label_column) or "").strip()
+        if split is not None and (row.get("split") or "").strip() != split:
+            continue
+        if f and not lab and skip_unlabelled:
+            continue
         if not f or not lab:
             raise DatasetError(f"{manifest}:{line}: empty 'file' or {label_column!r}")
         files.append(f)
         labels.append(lab)
     if not files:
-        raise DatasetError(f"{manifest}: no rows")
+        which = f" in split {split!r}" if split is not None else ""
+        raise DatasetError(f"{manifest}: no labelled rows{which}")
     return Dataset(root, tuple(files), tuple(labels))

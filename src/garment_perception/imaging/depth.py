@@ -1,0 +1,167 @@
+"""Depth images: one conversion to metres at the edge, garment masks by a depth band, 3D points.
+
+Depth comes as 16-bit millimetres (0 = no return: OpenNI, RealSense raw) or float metres
+(NaN = no return: ROS REP 118); everything past :func:`depth_to_metres` is float32 metres
+with NaN where invalid.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from garment_perception.errors import InvalidDepthError
+from garment_perception.imaging.segmentation import clean_mask
+
+__all__ = ["depth_to_metres", "depth_band_mask", "back_project", "read_intrinsics"]
+
+
+def depth_to_metres(depth) -> np.ndarray:
+    """Convert a depth image to float32 metres, NaN where there is no measurement.
+
+    Parameters
+    ----------
+    depth : ndarray of shape (H, W)
+        uint16 millimetres (0 = invalid) or float metres (NaN, inf or <= 0 = invalid).
+
+    Returns
+    -------
+    ndarray of shape (H, W), float32
+
+    Raises
+    ------
+    InvalidDepthError
+        If the array is not 2-D, of another dtype, or has no valid pixel.
+
+    Examples
+    --------
+    >>> depth_to_metres(np.array([[0, 1500]], np.uint16))
+    array([[nan, 1.5]], dtype=float32)
+    """
+    d = np.asarray(depth)
+    if d.ndim == 3 and d.shape[2] == 1:
+        d = d[:, :, 0]
+    if d.ndim != 2:
+        raise InvalidDepthError(f"depth must be a 2-D image, got shape {d.shape}")
+    if d.dtype == np.uint16:
+        out = d.astype(np.float32) / 1000.0
+        out[d == 0] = np.nan
+    elif np.issubdtype(d.dtype, np.floating):
+        out = d.astype(np.float32)
+        out[~np.isfinite(out) | (out <= 0)] = np.nan
+    else:
+        raise InvalidDepthError(f"depth must be uint16 millimetres or float metres, got "
+                                f"dtype {d.dtype}")
+    if np.isnan(out).all():
+        raise InvalidDepthError("depth image has no valid pixel (all zero or NaN)")
+    return out
+
+
+def depth_band_mask(depth, *, near: float | None = None, far: float | None = None,
+                    band: float = 0.6, radius: int = 2) -> np.ndarray:
+    """Mask the object nearest the camera: valid depth within a band.
+
+    Parameters
+    ----------
+    depth : ndarray of shape (H, W)
+        Depth in any form :func:`depth_to_metres` accepts.
+    near, far : float, optional
+        The band in metres. By default it starts 5 cm before the nearest 1 % of valid
+        pixels (robust to flying pixels) and is ``band`` deep.
+    band : float
+        Depth of the automatic band, metres.
+    radius : int
+        Morphological clean-up radius, pixels (see :func:`clean_mask`).
+
+    Returns
+    -------
+    ndarray of shape (H, W), bool
+        One component, holes filled.
+
+    Raises
+    ------
+    InvalidDepthError
+        If no valid pixel lies in the band.
+
+    Notes
+    -----
+    O(HW). This is the segmentation a camera loop can afford (well under a millisecond
+    per VGA frame for the band itself).
+
+    Examples
+    --------
+    >>> d = np.full((40, 40), 2000, np.uint16); d[10:30, 10:30] = 1000
+    >>> int(depth_band_mask(d, radius=0).sum())
+    400
+    """
+    z = depth_to_metres(depth)
+    valid = np.isfinite(z)
+    if near is None:
+        near = float(np.percentile(z[valid], 1)) - 0.05
+    if far is None:
+        far = near + band
+    with np.errstate(invalid="ignore"):
+        inside = valid & (z >= near) & (z <= far)
+    if not inside.any():
+        raise InvalidDepthError(f"no valid depth between {near:.3f} and {far:.3f} m")
+    return clean_mask(inside, radius=radius)
+
+
+def back_project(pixels, depth_m, K) -> np.ndarray:
+    """3D points in the camera frame (x right, y down, z forward, metres) of pixels.
+
+    Parameters
+    ----------
+    pixels : array_like of shape (N, 2)
+        ``(x, y)`` pixel coordinates (rounded to look the depth up).
+    depth_m : ndarray of shape (H, W), float
+        Depth in metres (:func:`depth_to_metres`).
+    K : array_like of shape (3, 3)
+        Camera intrinsics.
+
+    Returns
+    -------
+    ndarray of shape (N, 3), float64
+        NaN rows where the depth is invalid.
+
+    Examples
+    --------
+    >>> K = [[500, 0, 2], [0, 500, 2], [0, 0, 1]]
+    >>> back_project([[2, 2]], np.full((5, 5), 1.0), K).tolist()
+    [[0.0, 0.0, 1.0]]
+    """
+    K = np.asarray(K, dtype=np.float64)
+    if K.shape != (3, 3):
+        raise ValueError(f"K must be 3 x 3, got shape {K.shape}")
+    px = np.atleast_2d(np.asarray(pixels, dtype=np.float64))
+    h, w = depth_m.shape
+    ix = np.clip(np.round(px[:, 0]).astype(int), 0, w - 1)
+    iy = np.clip(np.round(px[:, 1]).astype(int), 0, h - 1)
+    z = depth_m[iy, ix].astype(np.float64)
+    x = (px[:, 0] - K[0, 2]) / K[0, 0] * z
+    y = (px[:, 1] - K[1, 2]) / K[1, 1] * z
+    return np.column_stack([x, y, z])
+
+
+def read_intrinsics(path) -> np.ndarray:
+    """Read camera intrinsics from JSON: ``{"K": [[...], [...], [...]]}`` or fx, fy, cx, cy.
+
+    Returns
+    -------
+    ndarray of shape (3, 3), float64
+    """
+    import json
+    from pathlib import Path
+
+    try:
+        data = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise InvalidDepthError(f"{path}: cannot read intrinsics ({exc})") from None
+    if "K" in data:
+        K = np.asarray(data["K"], dtype=np.float64)
+    elif {"fx", "fy", "cx", "cy"} <= set(data):
+        K = np.array([[data["fx"], 0, data["cx"]], [0, data["fy"], data["cy"]], [0, 0, 1.0]])
+    else:
+        raise InvalidDepthError(f"{path}: intrinsics need 'K' or fx, fy, cx, cy")
+    if K.shape != (3, 3) or not np.isfinite(K).all() or K[0, 0] <= 0 or K[1, 1] <= 0:
+        raise InvalidDepthError(f"{path}: K must be a 3 x 3 matrix with positive fx, fy")
+    return K

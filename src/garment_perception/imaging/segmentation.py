@@ -1,0 +1,173 @@
+"""Garment masks from photos: GrabCut seeded from the image border, then cleaned up.
+
+A garment photographed lying on a bed, a floor or a table fills the middle of the frame;
+the border shows the background. :func:`grabcut_mask` seeds OpenCV's GrabCut (Rother,
+Kolmogorov & Blake 2004: colour mixture models + graph cut) with the border as background
+and the rest as "probably garment", on a downscaled copy (GrabCut's cost grows with the
+pixel count, and an outline needs no more than a few hundred pixels across), then keeps
+the dominant component with its holes filled.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+from scipy import ndimage
+
+from garment_perception.errors import BadImageError, EmptyMaskError
+from garment_perception.imaging.masks import binary_mask, select_component
+
+__all__ = ["segment_image", "grabcut_mask", "clean_mask"]
+
+
+def segment_image(image) -> np.ndarray:
+    """Find the garment in an image: GrabCut for a photo, a threshold for a silhouette.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W, 3) uint8, (H, W) of any dtype, or (H, W) bool
+        An RGB photo (:func:`grabcut_mask`), a grey silhouette (Otsu threshold,
+        :func:`~garment_perception.imaging.binary_mask`) or a mask (kept as it is).
+
+    Returns
+    -------
+    ndarray of shape (H, W), bool
+
+    Examples
+    --------
+    >>> img = np.zeros((20, 20), np.uint8); img[5:15, 5:15] = 200
+    >>> int(segment_image(img).sum())
+    100
+    """
+    img = np.asarray(image)
+    if img.ndim == 3 and img.shape[2] == 4:
+        img = img[:, :, :3]
+    if img.ndim == 3 and img.shape[2] == 3 and img.dtype == np.uint8:
+        return grabcut_mask(img)
+    if img.ndim == 2:
+        return binary_mask(img)
+    raise BadImageError(f"expected an RGB uint8 photo or a 2-D silhouette, got shape "
+                        f"{img.shape} and dtype {img.dtype}")
+
+
+def grabcut_mask(image, *, border: float = 0.04, max_side: int = 240,
+                 iterations: int = 5, seed: int = 0) -> np.ndarray:
+    """Segment the garment in a colour photo.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W, 3), uint8
+        RGB photo (as :func:`~garment_perception.imaging.read_image` returns it).
+    border : float
+        Width of the strip along the image border taken as background, as a fraction of
+        the image's shorter side. A garment cut by the border loses that strip.
+    max_side : int
+        GrabCut runs on a copy whose longer side is at most this many pixels; the mask
+        is scaled back to the full image.
+    iterations : int
+        GrabCut iterations (each re-fits the colour models and re-cuts).
+    seed : int
+        Seeds OpenCV's random generator (GrabCut initialises its mixtures by k-means),
+        so the same photo always gives the same mask.
+
+    Returns
+    -------
+    ndarray of shape (H, W), bool
+        True on the garment: one 8-connected component, holes filled.
+
+    Raises
+    ------
+    BadImageError
+        If ``image`` is not an (H, W, 3) uint8 array or is too small.
+    EmptyMaskError
+        If GrabCut finds no garment (for example a uniform image).
+
+    Notes
+    -----
+    O(P I) for P pixels of the downscaled copy and I iterations (each one a max-flow on
+    the pixel grid, near-linear in practice); about 20-60 ms at 240 x 180 here.
+
+    References
+    ----------
+    .. [1] C. Rother, V. Kolmogorov and A. Blake, "GrabCut: interactive foreground
+       extraction using iterated graph cuts", ACM SIGGRAPH 2004.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> photo = rng.integers(0, 60, (120, 160, 3)).astype(np.uint8)   # dark, noisy floor
+    >>> photo[30:90, 50:110] = (200, 40, 40)                          # a red garment
+    >>> m = grabcut_mask(photo)
+    >>> bool(m[30:90, 50:110].mean() > 0.98), int(m.sum() - m[30:90, 50:110].sum()) < 50
+    (True, True)
+    """
+    img = np.asarray(image)
+    if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
+        raise BadImageError(f"image must be an (H, W, 3) uint8 RGB array, got shape "
+                            f"{img.shape} and dtype {img.dtype}")
+    h, w = img.shape[:2]
+    if min(h, w) < 16:
+        raise BadImageError(f"image is {w} x {h} pixels; at least 16 x 16 are needed")
+    if not 0 < border < 0.5:
+        raise ValueError(f"border must be in (0, 0.5), got {border!r}")
+    scale = min(1.0, max_side / max(h, w))
+    small = cv2.resize(img, (max(16, round(w * scale)), max(16, round(h * scale))),
+                       interpolation=cv2.INTER_AREA) if scale < 1 else img
+    sh, sw = small.shape[:2]
+    strip = max(1, round(border * min(sh, sw)))
+    labels = np.full((sh, sw), cv2.GC_PR_FGD, np.uint8)
+    labels[:strip], labels[-strip:], labels[:, :strip], labels[:, -strip:] = (cv2.GC_BGD,) * 4
+    bgd, fgd = np.zeros((1, 65)), np.zeros((1, 65))
+    cv2.setRNGSeed(seed)
+    # OpenCV's GrabCut expects BGR, though only colour distances matter to it
+    cv2.grabCut(np.ascontiguousarray(small[:, :, ::-1]), labels, None, bgd, fgd,
+                iterations, cv2.GC_INIT_WITH_MASK)
+    fg = ((labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)).astype(np.float32)
+    if scale < 1:
+        fg = cv2.resize(fg, (w, h), interpolation=cv2.INTER_LINEAR)
+    mask = fg >= 0.5
+    if not mask.any():
+        raise EmptyMaskError("no garment found: GrabCut labelled the whole image background")
+    return clean_mask(mask, radius=max(1, round(0.01 * min(h, w))))
+
+
+def clean_mask(mask, *, radius: int = 2) -> np.ndarray:
+    """Open and close a mask, keep its largest component and fill its holes.
+
+    Parameters
+    ----------
+    mask : ndarray of shape (H, W), bool
+        A raw foreground mask.
+    radius : int
+        Radius in pixels of the disc used to open (drop specks and threads) and close
+        (bridge cracks); 0 skips both.
+
+    Returns
+    -------
+    ndarray of shape (H, W), bool
+        One 8-connected component without holes.
+
+    Raises
+    ------
+    EmptyMaskError
+        If nothing is left.
+
+    Examples
+    --------
+    >>> m = np.zeros((20, 20), bool); m[4:16, 4:16] = True; m[8:10, 8:10] = False
+    >>> m[0, 19] = True                     # a speck
+    >>> c = clean_mask(m, radius=0)
+    >>> int(c.sum()), bool(c[0, 19])
+    (144, False)
+    """
+    m = np.asarray(mask, dtype=bool)
+    if m.ndim != 2:
+        raise BadImageError(f"mask must be 2-D, got shape {m.shape}")
+    if radius > 0:
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
+        u8 = m.view(np.uint8)
+        u8 = cv2.morphologyEx(u8, cv2.MORPH_OPEN, disc)
+        m = cv2.morphologyEx(u8, cv2.MORPH_CLOSE, disc).astype(bool)
+    if not m.any():
+        raise EmptyMaskError("mask is empty after cleaning")
+    return ndimage.binary_fill_holes(select_component(m, blobs="largest"))

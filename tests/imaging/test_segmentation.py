@@ -1,0 +1,116 @@
+import numpy as np
+import pytest
+
+from garment_perception.bench.segmentation import iou
+from garment_perception.errors import BadImageError, EmptyMaskError, InvalidDepthError
+from garment_perception.imaging import read_image
+from garment_perception.imaging.depth import (
+    back_project,
+    depth_band_mask,
+    depth_to_metres,
+    read_intrinsics,
+)
+from garment_perception.imaging.segmentation import clean_mask, grabcut_mask
+
+from tests.shapes import SHIRT, TROUSERS, mask_of
+
+
+def photo_of(mask, *, seed=0, garment=(40, 60, 200)):
+    """A garment of one colour on a textured, noisy floor (wood-like stripes)."""
+    rng = np.random.default_rng(seed)
+    h, w = mask.shape
+    stripes = (np.sin(np.arange(w) / 3.0) * 25 + 120).astype(np.int16)
+    floor = np.stack([stripes + 30, stripes, stripes - 30], axis=-1)[None].repeat(h, 0)
+    img = floor + rng.integers(-20, 20, (h, w, 3))
+    img[mask] = np.asarray(garment) + rng.integers(-15, 15, (int(mask.sum()), 3))
+    return np.clip(img, 0, 255).astype(np.uint8)
+
+
+@pytest.mark.parametrize("outline", [SHIRT, TROUSERS], ids=["shirt", "trousers"])
+def test_grabcut_finds_a_garment_on_a_textured_floor(outline):
+    truth = mask_of(outline, size=240)
+    found = grabcut_mask(photo_of(truth))
+    assert iou(found, truth) > 0.95
+
+
+def test_grabcut_is_deterministic():
+    photo = photo_of(mask_of(SHIRT, size=200), seed=3)
+    assert np.array_equal(grabcut_mask(photo), grabcut_mask(photo))
+
+
+@pytest.mark.parametrize("bad, message", [
+    (np.zeros((50, 50), np.uint8), "RGB"),
+    (np.zeros((50, 50, 3), np.float32), "uint8"),
+    (np.zeros((8, 8, 3), np.uint8), "at least 16"),
+])
+def test_grabcut_rejects_what_is_not_a_photo(bad, message):
+    with pytest.raises(BadImageError, match=message):
+        grabcut_mask(bad)
+
+
+def test_a_uniform_photo_has_no_garment():
+    with pytest.raises(EmptyMaskError):
+        grabcut_mask(np.full((60, 80, 3), 128, np.uint8))
+
+
+def test_clean_mask_keeps_the_largest_piece_and_fills_it():
+    m = np.zeros((40, 40), bool)
+    m[5:30, 5:30] = True
+    m[10:15, 10:15] = False
+    m[35:38, 35:38] = True
+    c = clean_mask(m, radius=0)
+    assert c.sum() == 25 * 25 and not c[36, 36]
+    with pytest.raises(EmptyMaskError):
+        clean_mask(np.zeros((9, 9), bool))
+
+
+def test_ctu_polygon_masks_are_matched_by_grabcut_on_the_flat_pants(shared_data):
+    # measured, not tuned: the flat pants give IoU 0.63 (a spot-lit floor patch is taken
+    # for garment); this guards against the segmentation getting worse
+    root = shared_data / "garments" / "ctu-examples" / "example"
+    truth = read_image(root / "cloM00023.png") > 0
+    assert iou(grabcut_mask(read_image(root / "cloC00023.png")), truth) > 0.55
+
+
+def test_depth_in_millimetres_and_metres_agree():
+    mm = np.array([[0, 1000], [2500, 65535]], np.uint16)
+    m = depth_to_metres(mm)
+    assert np.isnan(m[0, 0]) and m[0, 1] == 1.0 and m.dtype == np.float32
+    f = depth_to_metres(np.array([[np.nan, 1.0], [-1.0, np.inf]]))
+    assert np.isfinite(f).sum() == 1
+
+
+@pytest.mark.parametrize("bad, message", [
+    (np.zeros((4, 4), np.uint16), "no valid pixel"),
+    (np.full((4, 4), np.nan), "no valid pixel"),
+    (np.zeros((4, 4), np.int32), "dtype"),
+    (np.zeros((2, 4, 4), np.uint16), "2-D"),
+])
+def test_bad_depth_is_refused(bad, message):
+    with pytest.raises(InvalidDepthError, match=message):
+        depth_to_metres(bad)
+
+
+def test_the_depth_band_keeps_the_nearest_object():
+    d = np.full((60, 60), 3000, np.uint16)
+    d[10:50, 20:40] = 1200
+    d[0:5, 0:5] = 0
+    m = depth_band_mask(d, radius=0)
+    assert m[30, 30] and not m[2, 50] and m.sum() == 40 * 20
+    with pytest.raises(InvalidDepthError, match="no valid depth between"):
+        depth_band_mask(d, near=0.1, far=0.2)
+
+
+def test_back_projection_inverts_the_pinhole():
+    K = np.array([[500.0, 0, 320], [0, 500, 240], [0, 0, 1]])
+    z = np.full((480, 640), 2.0, np.float32)
+    p = back_project([[420, 140]], z, K)[0]
+    assert np.allclose(p, [0.4, -0.4, 2.0])
+
+
+def test_intrinsics_files(tmp_path):
+    (tmp_path / "a.json").write_text('{"fx": 570, "fy": 570, "cx": 319.5, "cy": 239.5}')
+    assert read_intrinsics(tmp_path / "a.json")[0, 2] == 319.5
+    (tmp_path / "b.json").write_text('{"f": 1}')
+    with pytest.raises(InvalidDepthError, match="need 'K'"):
+        read_intrinsics(tmp_path / "b.json")
