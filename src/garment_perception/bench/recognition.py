@@ -147,7 +147,8 @@ def build_prototype_set(folder, *, split: str | None = "train", label_column: st
         Sample points per outline.
     random : bool
         Draw ``per_class`` prototypes per type at random (with ``seed``) instead of
-        clustering: the baseline k-medoids is measured against.
+        clustering: the baseline k-medoids is measured against (no "unknown"
+        threshold is learnt).
 
     Returns
     -------
@@ -156,8 +157,10 @@ def build_prototype_set(folder, *, split: str | None = "train", label_column: st
         the clustered outlines that were not chosen, and ``info`` recording K, the
         silhouette widths and the data.
     """
-    if random and per_class == "auto":
-        raise ValueError("random prototypes need a number per type, not 'auto'")
+    if random:
+        if per_class == "auto":
+            raise ValueError("random prototypes need a number per type, not 'auto'")
+        max_per_class = per_class  # the draw is the segmentation's own random sample
     found = dataset_contours(folder, split=split, label_column=label_column, masks=masks,
                              jobs=jobs, limit_per_class=max_per_class, seed=seed, quiet=quiet)
     labels, contours, sources, per_type = [], [], [], {}
@@ -168,9 +171,7 @@ def build_prototype_set(folder, *, split: str | None = "train", label_column: st
         if not idx:
             continue
         if random:
-            draw = np.random.default_rng([seed, len(per_type)]).permutation(len(idx))
-            chosen = {"medoids": draw[:per_class].tolist(), "k": min(per_class, len(idx)),
-                      "silhouette": {}}
+            chosen = {"medoids": list(range(len(idx))), "k": len(idx), "silhouette": {}}
         else:
             costs = cost_matrix([found["contours"][i] for i in idx], method=method,
                                 n_points=n_points)

@@ -146,14 +146,17 @@ def _write_steps(scene, folder):
 
     steps = folder / "steps"
     steps.mkdir(exist_ok=True)
-    cam = scene.camera
     for k, step in enumerate(scene.steps):
         if "vertices" not in step:
             continue
+        cam = step.get("camera", scene.camera)
         r = render(step["vertices"], scene.triangles, cam.K, width=cam.width,
                    height=cam.height, camera_from_world=cam.camera_from_world)
         cv2.imwrite(str(steps / f"{k}_mask.png"), r.mask.astype(np.uint8) * 255)
         cv2.imwrite(str(steps / f"{k}_depth_mm.png"), depth_to_millimetres(r.depth))
+        # the state itself, for checks of what a camera makes of it
+        np.savez_compressed(steps / f"{k}_vertices.npz",
+                            vertices=step["vertices"].astype(np.float32))
 
 
 def _job(args):

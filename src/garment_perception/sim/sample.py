@@ -181,7 +181,8 @@ def write_sample(scene, folder, *, noise_seed: int = 0, extra: dict | None = Non
         panel=panel.astype(np.int8), layers=rendering.layers, vertices=scene.vertices,
         rest_vertices=scene.rest, triangles=scene.triangles, vertex_uv=scene.uv,
         triangle_panel=scene.panel, K=cam.K, camera_from_world=cam.camera_from_world)
-    steps = [{k: v for k, v in s.items() if k != "vertices"} for s in scene.steps]
+    steps = [{k: (v.to_dict() if k == "camera" else v) for k, v in s.items()
+              if k != "vertices"} for s in scene.steps]
     meta = {"scenario": scene.scenario, "garment": scene.garment, "params": scene.params,
             "camera": cam.to_dict(), "grippers": grippers, "landmarks": landmarks,
             "steps": steps, "fold_axis": scene.fold_axis, "max_edge_strain": scene.max_strain,

@@ -259,10 +259,16 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
         sim, settled = _hang_from_table(rest, triangles, material, start, [grasp])
         for key in timings:
             timings[key] += sim.timings[key]
+        grip = sim.grippers["right"].position
         steps.append({"action": "grasp" if k == 0 else "regrasp-lowest", "gripper": "right",
                       "vertex": grasp, "uv": uv[grasp].tolist(),
                       "length": _hanging_length(sim), "settled": settled,
-                      "vertices": sim.positions})
+                      "vertices": sim.positions, "gripper_point": grip.tolist(),
+                      # each state is framed by its own camera (a garment held by its
+                      # lowest point hangs longer than when spread); its own generator
+                      # leaves the draws of the final scene as they were
+                      "camera": _hanging_camera(sim.positions, np.random.default_rng([seed, k]),
+                                                grasp=grip)})
         if k and steps[-1]["length"] - steps[-2]["length"] < 0.01:
             break
         lowest = int(np.argmin(sim.positions[:, 2]))

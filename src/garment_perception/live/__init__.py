@@ -1,0 +1,6 @@
+"""Live streams: frames from a video, an image folder or a camera, processed one by one."""
+
+from garment_perception.live.loop import FrameResult, LiveLoop
+from garment_perception.live.sources import open_source
+
+__all__ = ["FrameResult", "LiveLoop", "open_source"]
