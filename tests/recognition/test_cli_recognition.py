@@ -113,3 +113,51 @@ def test_segment_writes_masks_and_a_review_list(garments, tmp_path):
 def test_bad_requests_are_one_line(garments, args, message, tmp_path):
     args = [a.format(garments=garments) for a in args]
     assert message in one_line_error(runner.invoke(app, args))
+
+
+def photo(mask, colour=(200, 40, 40)):
+    rng = np.random.default_rng(0)
+    img = rng.integers(60, 90, mask.shape + (3,)).astype(np.uint8)
+    img[mask] = colour
+    return img
+
+
+def write_rgb(path, img):
+    cv2.imwrite(str(path), img[:, :, ::-1])
+    return str(path)
+
+
+def test_bad_photos_give_clear_answers(prototypes, tmp_path):
+    def classify(*extra):
+        return runner.invoke(app, ["classify", *extra, "--prototypes", str(prototypes)])
+
+    uniform = write_rgb(tmp_path / "empty.png", np.full((120, 160, 3), 128, np.uint8))
+    assert "no garment" in one_line_error(classify(uniform))
+    two = np.zeros((120, 200), bool)
+    two[30:90, 20:80] = True
+    two[30:90, 120:180] = True
+    assert "components" in one_line_error(classify(write_rgb(tmp_path / "two.png",
+                                                             photo(two))))
+    cut = np.zeros((120, 160), bool)
+    cut[40:, 50:110] = True  # runs off the bottom of the picture
+    r = classify(write_rgb(tmp_path / "cut.png", photo(cut)))
+    assert r.exit_code == 0 and "cut by the image border" in r.output
+    (tmp_path / "corrupt.jpg").write_bytes(b"\xff\xd8\xff\xe0 not really a jpeg")
+    assert "corrupt.jpg" in one_line_error(classify(str(tmp_path / "corrupt.jpg")))
+    black = tmp_path / "black_depth.png"
+    cv2.imwrite(str(black), np.zeros((120, 160), np.uint16))
+    line = one_line_error(classify(write_rgb(tmp_path / "rgb.png", photo(cut)), "--depth",
+                                   str(black)))
+    assert "no valid pixel" in line
+
+
+def test_colour_and_depth_together(tmp_path):
+    from garment_perception.bench.segmentation import iou
+    from garment_perception.imaging.segmentation import rgbd_mask
+
+    truth = np.zeros((120, 160), bool)
+    truth[20:100, 40:120] = True
+    depth = np.where(truth, 900, 2000).astype(np.uint16)
+    depth[20:24] = 0  # the depth camera misses the top edge
+    found = rgbd_mask(photo(truth), depth)
+    assert iou(found, truth) > 0.95

@@ -43,6 +43,8 @@ def classify_command(
     image: Path = typer.Argument(..., help="Photo (RGB) or silhouette of the garment."),
     mask: Path = typer.Option(None, help="Garment mask (non-zero = garment); wins over "
                               "segmentation."),
+    depth: Path = typer.Option(None, help="Registered depth image (16-bit mm): segments "
+                               "with colour and depth together."),
     prototypes: str = typer.Option("flat", help=PROTOTYPES_HELP),
     json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
     out: Path = typer.Option(None, help="Write the overlay picture here."),
@@ -52,17 +54,25 @@ def classify_command(
 
     from garment_perception.draw import draw_classification, save_image
     from garment_perception.imaging import read_image
-    from garment_perception.imaging.segmentation import segment_image
+    from garment_perception.imaging.segmentation import rgbd_mask, segment_image
     from garment_perception.recognition import classify
 
     photo = read_image(image)
-    garment = _read_mask(mask) if mask is not None else segment_image(photo)
+    if mask is not None:
+        garment = _read_mask(mask)
+    elif depth is not None:
+        z = read_image(depth)
+        garment = rgbd_mask(photo, z) if photo.ndim == 3 else segment_image(z)
+    else:
+        garment = segment_image(photo)
     result = classify(garment, _prototypes(prototypes))
     if json_out:
         print(json.dumps(result.to_dict(), indent=2))
     else:
         ranking = ", ".join(f"{t} {c:.3f}" for t, c in result.ranking.items())
-        console.print(f"{result.label} (cost {result.cost:.3f}; {ranking})", highlight=False)
+        cut = "; the garment is cut by the image border" if result.cut_by_border else ""
+        console.print(f"{result.label} (cost {result.cost:.3f}; {ranking}){cut}",
+                      highlight=False)
     if out is not None:
         save_image(out, draw_classification(photo, result, mask=garment))
         if not json_out:
@@ -192,4 +202,36 @@ def bench_recognition(
             r["confusion"]["matrix"], r["confusion"]["labels"],
             title=f"{r['method']}: accuracy {100 * r['accuracy']:.1f}% on {r['n_images']}"))
         console.print(f"wrote {confusion}")
+    _write_json(json_out, r)
+
+
+@bench_app.command("hanging")
+@_one_line_errors
+def bench_hanging(
+    data: list[Path] = typer.Option(..., "--data", help="Simulated lowest-point datasets "
+                                    "(repeat the option for several)."),
+    method: str = typer.Option("idsc", help=METHOD_HELP),
+    json_out: Path = typer.Option(None, "--json", help="Write the result here."),
+):
+    """Hanging garments (simulated): leave-one-out recognition and the regrasp strategy."""
+    from garment_perception.bench.hanging import run_hanging_benchmark
+
+    r = run_hanging_benchmark(data, method=method)
+    table = Table(title=f"hanging garments, {r['n_samples']} sequences, {method}")
+    for col in ("sample", "garment", "strategy", "simulator", "L measured / true (m)"):
+        table.add_column(col)
+    for run in r["strategy"]:
+        if "error" in run:
+            table.add_row(run["sample"], run["garment"], run["error"], "", "")
+            continue
+        lengths = " ".join(f"{a:.2f}/{b:.2f}" for a, b in zip(run["length_measured"],
+                                                           run["length_true"], strict=False))
+        table.add_row(run["sample"], run["garment"], " ".join(d.split("-")[0] for d in
+                                                              run["decisions"]),
+                      " ".join(d.split("-")[0] for d in run["simulator"]), lengths)
+    console.print(table)
+    recall = ", ".join(f"{t} {100 * v:.0f}%" for t, v in r["per_class_recall"].items())
+    console.print(f"recognition (leave one out) {100 * r['accuracy']:.1f}% ({recall}); "
+                  f"strategy agrees with the simulator in "
+                  f"{100 * r['strategy_agreement']:.0f}% of the sequences", highlight=False)
     _write_json(json_out, r)

@@ -17,7 +17,7 @@ from scipy import ndimage
 from garment_perception.errors import BadImageError, EmptyMaskError
 from garment_perception.imaging.masks import binary_mask, select_component
 
-__all__ = ["segment_image", "grabcut_mask", "clean_mask"]
+__all__ = ["segment_image", "grabcut_mask", "rgbd_mask", "clean_mask"]
 
 
 def segment_image(image) -> np.ndarray:
@@ -26,7 +26,8 @@ def segment_image(image) -> np.ndarray:
     Parameters
     ----------
     image : ndarray of shape (H, W, 3) uint8, (H, W) of any dtype, or (H, W) bool
-        An RGB photo (:func:`grabcut_mask`), a grey silhouette (Otsu threshold,
+        An RGB photo (:func:`grabcut_mask`), a 16-bit depth image in millimetres (the
+        nearest depth band), a grey silhouette (Otsu threshold,
         :func:`~garment_perception.imaging.binary_mask`) or a mask (kept as it is).
 
     Returns
@@ -44,6 +45,10 @@ def segment_image(image) -> np.ndarray:
         img = img[:, :, :3]
     if img.ndim == 3 and img.shape[2] == 3 and img.dtype == np.uint8:
         return grabcut_mask(img)
+    if img.ndim == 2 and img.dtype == np.uint16:
+        from garment_perception.imaging.depth import depth_band_mask
+
+        return depth_band_mask(img)
     if img.ndim == 2:
         return binary_mask(img)
     raise BadImageError(f"expected an RGB uint8 photo or a 2-D silhouette, got shape "
@@ -51,7 +56,8 @@ def segment_image(image) -> np.ndarray:
 
 
 def grabcut_mask(image, *, border: float = 0.04, max_side: int = 240,
-                 iterations: int = 5, seed: int = 0) -> np.ndarray:
+                 iterations: int = 5, seed: int = 0, prior=None,
+                 blobs: str = "dominant") -> np.ndarray:
     """Segment the garment in a colour photo.
 
     Parameters
@@ -69,6 +75,13 @@ def grabcut_mask(image, *, border: float = 0.04, max_side: int = 240,
     seed : int
         Seeds OpenCV's random generator (GrabCut initialises its mixtures by k-means),
         so the same photo always gives the same mask.
+    prior : ndarray of shape (H, W), bool, optional
+        A rough garment mask (for example from depth, :func:`rgbd_mask`): inside it is
+        "probably garment", its eroded core "garment", the rest "probably background";
+        the border strip is then not used.
+    blobs : {"dominant", "largest"}
+        With ``"dominant"``, two comparable garments are an error (a robot should not
+        guess which one it sees); ``"largest"`` keeps the largest.
 
     Returns
     -------
@@ -81,6 +94,8 @@ def grabcut_mask(image, *, border: float = 0.04, max_side: int = 240,
         If ``image`` is not an (H, W, 3) uint8 array or is too small.
     EmptyMaskError
         If GrabCut finds no garment (for example a uniform image).
+    MultipleBlobsError
+        If ``blobs="dominant"`` and two garment-sized components are found.
 
     Notes
     -----
@@ -114,9 +129,18 @@ def grabcut_mask(image, *, border: float = 0.04, max_side: int = 240,
     small = cv2.resize(img, (max(16, round(w * scale)), max(16, round(h * scale))),
                        interpolation=cv2.INTER_AREA) if scale < 1 else img
     sh, sw = small.shape[:2]
-    strip = max(1, round(border * min(sh, sw)))
-    labels = np.full((sh, sw), cv2.GC_PR_FGD, np.uint8)
-    labels[:strip], labels[-strip:], labels[:, :strip], labels[:, -strip:] = (cv2.GC_BGD,) * 4
+    if prior is None:
+        labels = _border_seeds(small, max(1, round(border * min(sh, sw))))
+    else:
+        rough = np.asarray(prior, dtype=bool)
+        if rough.shape != (h, w):
+            raise BadImageError(f"prior mask is {rough.shape}, the image {(h, w)}")
+        rough = cv2.resize(rough.view(np.uint8), (sw, sh), interpolation=cv2.INTER_NEAREST)
+        core = cv2.erode(rough, np.ones((5, 5), np.uint8))
+        labels = np.where(rough > 0, cv2.GC_PR_FGD, cv2.GC_PR_BGD).astype(np.uint8)
+        labels[core > 0] = cv2.GC_FGD
+        if not (labels == cv2.GC_FGD).any():
+            raise EmptyMaskError("the prior mask is empty or too thin to seed GrabCut")
     bgd, fgd = np.zeros((1, 65)), np.zeros((1, 65))
     cv2.setRNGSeed(seed)
     # OpenCV's GrabCut expects BGR, though only colour distances matter to it
@@ -128,10 +152,61 @@ def grabcut_mask(image, *, border: float = 0.04, max_side: int = 240,
     mask = fg >= 0.5
     if not mask.any():
         raise EmptyMaskError("no garment found: GrabCut labelled the whole image background")
-    return clean_mask(mask, radius=max(1, round(0.01 * min(h, w))))
+    return clean_mask(mask, radius=max(1, round(0.01 * min(h, w))), blobs=blobs,
+                      min_area=round(0.01 * h * w))
 
 
-def clean_mask(mask, *, radius: int = 2) -> np.ndarray:
+def _border_seeds(small: np.ndarray, strip: int) -> np.ndarray:
+    """Label the border strip background, except where it looks unlike the border.
+
+    Colours unlike the rest of the border (a garment running off the picture) stay
+    "probably garment", like the middle.
+    """
+    labels = np.full(small.shape[:2], cv2.GC_PR_FGD, np.uint8)
+    ring = np.zeros(small.shape[:2], bool)
+    ring[:strip], ring[-strip:], ring[:, :strip], ring[:, -strip:] = True, True, True, True
+    lab = cv2.cvtColor(small, cv2.COLOR_RGB2LAB).astype(np.float32)
+    median = np.median(lab[ring], axis=0)
+    distance = np.linalg.norm(lab - median, axis=2)
+    spread = np.median(distance[ring])
+    # a colour more than 4 median spreads (and 25 Lab units) from the border's median
+    # is not the floor: leave it to the graph cut
+    unlike = distance > max(4.0 * spread, 25.0)
+    labels[ring & ~unlike] = cv2.GC_BGD
+    return labels
+
+
+def rgbd_mask(image, depth, **options) -> np.ndarray:
+    """Segment a garment with colour and depth together.
+
+    The nearest depth band (:func:`~garment_perception.imaging.depth.depth_band_mask`)
+    seeds GrabCut on the colour image, which then finds the outline to the pixel where
+    depth is noisy or missing at the edges. Colour and depth must be registered (the
+    same pixel grid).
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W, 3), uint8
+    depth : ndarray of shape (H, W)
+        Depth (uint16 mm or float m); resized to the image if its size differs.
+    **options
+        Passed to :func:`grabcut_mask`.
+
+    Returns
+    -------
+    ndarray of shape (H, W), bool
+    """
+    from garment_perception.imaging.depth import depth_band_mask
+
+    img = np.asarray(image)
+    d = np.asarray(depth)
+    if d.shape[:2] != img.shape[:2]:
+        d = cv2.resize(d, img.shape[1::-1], interpolation=cv2.INTER_NEAREST)
+    return grabcut_mask(img, prior=depth_band_mask(d), **options)
+
+
+def clean_mask(mask, *, radius: int = 2, blobs: str = "largest",
+               min_area: int = 0) -> np.ndarray:
     """Open and close a mask, keep its largest component and fill its holes.
 
     Parameters
@@ -141,6 +216,10 @@ def clean_mask(mask, *, radius: int = 2) -> np.ndarray:
     radius : int
         Radius in pixels of the disc used to open (drop specks and threads) and close
         (bridge cracks); 0 skips both.
+    blobs : {"largest", "dominant", "single"}
+        Which component to keep (see :func:`select_component`).
+    min_area : int
+        Components of at most this many pixels are noise.
 
     Returns
     -------
@@ -170,4 +249,4 @@ def clean_mask(mask, *, radius: int = 2) -> np.ndarray:
         m = cv2.morphologyEx(u8, cv2.MORPH_CLOSE, disc).astype(bool)
     if not m.any():
         raise EmptyMaskError("mask is empty after cleaning")
-    return ndimage.binary_fill_holes(select_component(m, blobs="largest"))
+    return ndimage.binary_fill_holes(select_component(m, blobs=blobs, min_area=min_area))

@@ -52,6 +52,9 @@ class Classification:
         Garments that share this type's outline and cannot be told apart by it.
     method : str
         Matching method.
+    cut_by_border : bool or None
+        Whether the garment touches the image border (its outline there is the image's,
+        not the garment's, and the answer is less sure); None for a contour input.
     """
 
     label: str
@@ -68,6 +71,7 @@ class Classification:
     threshold: float
     same_outline: tuple
     method: str
+    cut_by_border: bool | None = None
 
     @property
     def known(self) -> bool:
@@ -83,6 +87,7 @@ class Classification:
             "ranking": self.ranking, "prototype": self.prototype,
             "prototype_source": self.prototype_source, "mirrored": self.mirrored,
             "same_outline": list(self.same_outline), "method": self.method,
+            "cut_by_border": self.cut_by_border,
             "correspondences": [
                 {"point": self.points[i].round(2).tolist(),
                  "prototype_point": self.prototype_points[j].round(2).tolist()}
@@ -127,7 +132,7 @@ def classify(shape, prototypes: PrototypeSet) -> Classification:
     >>> r.label, list(r.ranking)
     ('towel', ['towel', 'skirt'])
     """
-    contour = _as_contour(shape)
+    contour, cut = _as_contour(shape)
     matcher = prototypes.matcher
     query = matcher.describe(contour)
     costs = matcher.costs(query)
@@ -144,16 +149,23 @@ def classify(shape, prototypes: PrototypeSet) -> Classification:
         prototype_source=prototypes.sources[best], mirrored=m.mirrored, pairs=m.pairs,
         points=m.points_a, prototype_points=m.points_b, contour=contour,
         threshold=prototypes.threshold, same_outline=SAME_OUTLINE.get(best_type, ()),
-        method=prototypes.method)
+        method=prototypes.method, cut_by_border=cut)
 
 
-def _as_contour(shape) -> Contour:
+def _as_contour(shape) -> tuple[Contour, bool | None]:
     if isinstance(shape, Contour):
-        return shape
+        return shape, None
     arr = np.asarray(shape)
+    mask = None
     if arr.ndim == 2 and arr.dtype == bool:
-        return trace_contour(arr)
-    if arr.ndim == 3 and arr.shape[2] in (3, 4) and arr.dtype == np.uint8:
-        return trace_contour(segment_image(arr))
+        mask = arr
+    elif arr.ndim == 3 and arr.shape[2] in (3, 4) and arr.dtype == np.uint8:
+        mask = segment_image(arr)
+    if mask is not None:
+        contour = trace_contour(mask)
+        h, w = mask.shape
+        p = contour.points
+        cut = bool((p.min() <= 0) or (p[:, 0].max() >= w - 1) or (p[:, 1].max() >= h - 1))
+        return contour, cut
     raise BadImageError(f"expected a Contour, a bool mask (H, W) or an RGB uint8 image "
                         f"(H, W, 3); got shape {arr.shape} and dtype {arr.dtype}")
