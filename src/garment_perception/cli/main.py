@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 import json
+import time
 from pathlib import Path
 
 import typer
@@ -245,6 +246,39 @@ def demo(
         _write_json(out / f"retrieval-{method}.json", r.to_dict())
     console.print(table)
     console.print(f"picture of the correspondences: {picture}")
+    _demo_recognition(data, out)
+
+
+def _demo_recognition(data, out: Path) -> None:
+    """Classify the generated silhouettes with the shipped prototypes; run the live loop."""
+    from garment_perception.draw import draw_classification, save_image
+    from garment_perception.imaging import binary_mask, read_image
+    from garment_perception.live import LiveLoop
+    from garment_perception.live.synthetic import synthetic_stream
+    from garment_perception.recognition import classify, default_prototypes
+
+    protos = default_prototypes("flat")
+    right = n = 0
+    for path, label in zip(data.paths, data.labels, strict=True):
+        if label not in protos.types:  # the generated towels have no prototype
+            continue
+        n += 1
+        mask = binary_mask(read_image(path))
+        result = classify(mask, protos)
+        right += result.label == label
+        if path.name == "trousers-01.png":
+            save_image(out / "classified.png", draw_classification(mask, result, mask=mask))
+    console.print(f"recognition with the shipped flat prototypes ({len(protos)} outlines from "
+                  f"real photos): {right} of {n} generated silhouettes right; "
+                  f"overlay {out / 'classified.png'}", highlight=False)
+    loop = LiveLoop(protos)
+    frames = [f for f, _ in synthetic_stream(70)]
+    t0 = time.perf_counter()
+    answers = [loop.process(f).label for f in frames]
+    fps = len(frames) / (time.perf_counter() - t0)
+    console.print(f"live loop on a generated 640x480 stream: {fps:.0f} frames per second, "
+                  f"{sum(a is not None for a in answers)} of {len(frames)} frames answered",
+                  highlight=False)
 
 
 
