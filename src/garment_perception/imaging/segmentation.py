@@ -129,8 +129,9 @@ def grabcut_mask(image, *, border: float = 0.04, max_side: int = 240,
     small = cv2.resize(img, (max(16, round(w * scale)), max(16, round(h * scale))),
                        interpolation=cv2.INTER_AREA) if scale < 1 else img
     sh, sw = small.shape[:2]
+    strip = max(1, round(border * min(sh, sw)))
     if prior is None:
-        labels = _border_seeds(small, max(1, round(border * min(sh, sw))))
+        labels = _border_seeds(small, strip, keep_unlike=False)
     else:
         rough = np.asarray(prior, dtype=bool)
         if rough.shape != (h, w):
@@ -141,12 +142,12 @@ def grabcut_mask(image, *, border: float = 0.04, max_side: int = 240,
         labels[core > 0] = cv2.GC_FGD
         if not (labels == cv2.GC_FGD).any():
             raise EmptyMaskError("the prior mask is empty or too thin to seed GrabCut")
-    bgd, fgd = np.zeros((1, 65)), np.zeros((1, 65))
-    cv2.setRNGSeed(seed)
-    # OpenCV's GrabCut expects BGR, though only colour distances matter to it
-    cv2.grabCut(np.ascontiguousarray(small[:, :, ::-1]), labels, None, bgd, fgd,
-                iterations, cv2.GC_INIT_WITH_MASK)
-    fg = ((labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)).astype(np.float32)
+    fg = _grabcut(small, labels, iterations, seed)
+    if prior is None and not fg.any():
+        # the garment runs off the picture and its colour, on the border strip, taught
+        # GrabCut it is background: try again with such border pixels left undecided
+        fg = _grabcut(small, _border_seeds(small, strip, keep_unlike=True), iterations, seed)
+    fg = fg.astype(np.float32)
     if scale < 1:
         fg = cv2.resize(fg, (w, h), interpolation=cv2.INTER_LINEAR)
     mask = fg >= 0.5
@@ -156,15 +157,30 @@ def grabcut_mask(image, *, border: float = 0.04, max_side: int = 240,
                       min_area=round(0.01 * h * w))
 
 
-def _border_seeds(small: np.ndarray, strip: int) -> np.ndarray:
-    """Label the border strip background, except where it looks unlike the border.
+def _grabcut(small: np.ndarray, labels: np.ndarray, iterations: int, seed: int) -> np.ndarray:
+    labels = labels.copy()
+    bgd, fgd = np.zeros((1, 65)), np.zeros((1, 65))
+    cv2.setRNGSeed(seed)
+    # OpenCV's GrabCut expects BGR, though only colour distances matter to it
+    cv2.grabCut(np.ascontiguousarray(small[:, :, ::-1]), labels, None, bgd, fgd,
+                iterations, cv2.GC_INIT_WITH_MASK)
+    return (labels == cv2.GC_FGD) | (labels == cv2.GC_PR_FGD)
 
-    Colours unlike the rest of the border (a garment running off the picture) stay
-    "probably garment", like the middle.
+
+def _border_seeds(small: np.ndarray, strip: int, *, keep_unlike: bool) -> np.ndarray:
+    """Label the border strip background and the rest "probably garment".
+
+    With ``keep_unlike``, border colours unlike the rest of the border (a garment
+    running off the picture) stay "probably garment" too. Measured on the clothing
+    photos, doing so always lost 2-3 points of accuracy (other objects at the border
+    joined the garment), so it is only the fallback when the garment vanished.
     """
     labels = np.full(small.shape[:2], cv2.GC_PR_FGD, np.uint8)
     ring = np.zeros(small.shape[:2], bool)
     ring[:strip], ring[-strip:], ring[:, :strip], ring[:, -strip:] = True, True, True, True
+    if not keep_unlike:
+        labels[ring] = cv2.GC_BGD
+        return labels
     lab = cv2.cvtColor(small, cv2.COLOR_RGB2LAB).astype(np.float32)
     median = np.median(lab[ring], axis=0)
     distance = np.linalg.norm(lab - median, axis=2)

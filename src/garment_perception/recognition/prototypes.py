@@ -100,7 +100,10 @@ class PrototypeSet:
         return Matcher(self.contours, method=self.method, n_points=self.n_points)
 
     def with_method(self, method: str) -> PrototypeSet:
-        """Return the same prototypes to be matched with another method."""
+        """Return the same prototypes to be matched with another method.
+
+        The "unknown" threshold belongs to the set's own method; another method gets none.
+        """
         return PrototypeSet(self.labels, self.contours, self.sources, method, self.n_points,
                             self.threshold if method == self.method else float("inf"),
                             dict(self.info))
