@@ -6,6 +6,7 @@ tracing, description and matching against the prototypes.
 
 from __future__ import annotations
 
+import csv
 import time
 from pathlib import Path
 
@@ -115,8 +116,6 @@ def _reviewed(masks: Path):
     review = masks / "review.csv"
     if not review.is_file():
         return None
-    import csv
-
     with review.open(newline="", encoding="utf-8") as fh:
         return {row["file"]: row.get("ok", "").strip() == "1" for row in csv.DictReader(fh)}
 
