@@ -3,7 +3,6 @@ import pytest
 
 from garment_perception.bench.segmentation import iou
 from garment_perception.errors import BadImageError, EmptyMaskError, InvalidDepthError
-from garment_perception.imaging import read_image
 from garment_perception.imaging.depth import (
     back_project,
     depth_band_mask,
@@ -67,9 +66,11 @@ def test_clean_mask_keeps_the_largest_piece_and_fills_it():
 def test_ctu_polygon_masks_are_matched_by_grabcut_on_the_flat_pants(shared_data):
     # measured, not tuned: the flat pants give IoU 0.63 (a spot-lit floor patch is taken
     # for garment); this guards against the segmentation getting worse
-    root = shared_data / "garments" / "ctu-examples" / "example"
-    truth = read_image(root / "cloM00023.png") > 0
-    assert iou(grabcut_mask(read_image(root / "cloC00023.png")), truth) > 0.55
+    from garment_perception.bench.segmentation import polygon_mask_iou
+
+    r = polygon_mask_iou(shared_data / "garments" / "ctu-examples")
+    ious = {row["file"]: row["iou"] for row in r["images"]}
+    assert len(ious) == 3 and ious["cloC00023.png"] > 0.55
 
 
 def test_depth_in_millimetres_and_metres_agree():

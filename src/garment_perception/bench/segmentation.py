@@ -15,7 +15,7 @@ from garment_perception.errors import GarmentPerceptionError
 from garment_perception.imaging import read_image
 from garment_perception.imaging.segmentation import segment_image
 
-__all__ = ["iou", "write_masks", "overlay_sheet"]
+__all__ = ["iou", "write_masks", "overlay_sheet", "polygon_mask_iou"]
 
 
 def iou(a, b) -> float:
@@ -116,3 +116,40 @@ def overlay_sheet(items, *, tile=(150, 200), columns: int = 8) -> np.ndarray:
         r, c = divmod(k, columns)
         sheet[r * h:(r + 1) * h, c * w:(c + 1) * w] = img
     return sheet
+
+
+def polygon_mask_iou(folder, *, image_column: str = "rgb",
+                     mask_column: str = "polygon_mask") -> dict:
+    """Segment each photo of a folder and compare with its annotated polygon mask.
+
+    Parameters
+    ----------
+    folder : str or path-like
+        A folder whose ``manifest.csv`` names a photo and a mask per row (the CTU
+        CloPeMa examples: ``rgb`` and ``polygon_mask``, files in ``example/`` or beside
+        the manifest).
+    image_column, mask_column : str
+        The manifest's columns.
+
+    Returns
+    -------
+    dict
+        ``images`` (per file: ``iou``, ``seconds``), ``mean_iou``.
+    """
+    import time
+
+    root = Path(folder)
+    manifest = root / "manifest.csv"
+    if not manifest.is_file():
+        raise GarmentPerceptionError(f"{root}: no manifest.csv")
+    with manifest.open(newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    base = root / "example" if (root / "example").is_dir() else root
+    out = []
+    for row in rows:
+        image, truth = read_image(base / row[image_column]), read_image(base / row[mask_column])
+        t0 = time.perf_counter()
+        found = segment_image(image)
+        out.append({"file": row[image_column], "iou": round(iou(found, truth > 0), 4),
+                    "seconds": round(time.perf_counter() - t0, 3)})
+    return {"images": out, "mean_iou": float(np.mean([r["iou"] for r in out]))}

@@ -235,3 +235,21 @@ def bench_hanging(
                   f"strategy agrees with the simulator in "
                   f"{100 * r['strategy_agreement']:.0f}% of the sequences", highlight=False)
     _write_json(json_out, r)
+
+
+@bench_app.command("segmentation")
+@_one_line_errors
+def bench_segmentation(
+    data: Path = typer.Option(..., "--data", help="Photos with annotated polygon masks "
+                              "(manifest.csv with rgb and polygon_mask columns)."),
+    json_out: Path = typer.Option(None, "--json", help="Write the result here."),
+):
+    """Mask quality: IoU of our segmentation against annotated garment polygons."""
+    from garment_perception.bench.segmentation import polygon_mask_iou
+
+    r = polygon_mask_iou(data)
+    for row in r["images"]:
+        console.print(f"{row['file']}: IoU {row['iou']:.3f} ({row['seconds']:.2f} s)",
+                      highlight=False)
+    console.print(f"mean IoU {r['mean_iou']:.3f}", highlight=False)
+    _write_json(json_out, r)
