@@ -106,7 +106,8 @@ def run_hanging_benchmark(folders, *, method: str = "idsc", n_points: int = 100,
     dict
         ``accuracy``, ``per_class_recall``, ``confusion`` (leave-one-out over the final
         silhouettes), ``strategy`` (per sample: decisions, the simulator's, measured and
-        true lengths, lowest-point errors), ``strategy_agreement`` and ``n_samples``.
+        true lengths, lowest-point errors; or why it was skipped), ``strategy_agreement``
+        (None when every sample was skipped) and ``n_samples``.
     """
     samples = hanging_samples(folders)
     contours = [trace_contour(read_image(s["folder"] / "mask.png") > 0) for s in samples]
@@ -125,6 +126,12 @@ def run_hanging_benchmark(folders, *, method: str = "idsc", n_points: int = 100,
         confusion[types.index(t), types.index(p)] += 1
     runs = []
     for s in samples:
+        if any("camera" not in st for st in s["meta"]["steps"] if st["action"] != "spread"):
+            # written before each step had its own camera: the final camera cuts off a
+            # garment that hangs longer than when spread, so the steps are not usable
+            runs.append({"sample": s["folder"].name, "garment": s["garment"],
+                         "skipped": "steps framed by the final camera (an older dataset)"})
+            continue
         try:
             runs.append(_strategy_run(s, min_gain))
         except GarmentPerceptionError as exc:
@@ -138,6 +145,7 @@ def run_hanging_benchmark(folders, *, method: str = "idsc", n_points: int = 100,
         "confusion": {"labels": types, "matrix": confusion.tolist()},
         "predictions": [{"sample": s["folder"].name, "label": t, "predicted": p}
                         for s, t, p in zip(samples, labels, predictions, strict=True)],
-        "strategy_agreement": float(np.mean([r["agrees"] for r in runs])),
+        "strategy_agreement": float(np.mean([r["agrees"] for r in runs if "skipped" not in r]))
+        if any("skipped" not in r for r in runs) else None,
         "strategy": runs,
     }

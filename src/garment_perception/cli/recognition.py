@@ -221,8 +221,9 @@ def bench_hanging(
     for col in ("sample", "garment", "strategy", "simulator", "L measured / true (m)"):
         table.add_column(col)
     for run in r["strategy"]:
-        if "error" in run:
-            table.add_row(run["sample"], run["garment"], run["error"], "", "")
+        if "error" in run or "skipped" in run:
+            table.add_row(run["sample"], run["garment"], run.get("error", run.get("skipped")),
+                          "", "")
             continue
         lengths = " ".join(f"{a:.2f}/{b:.2f}" for a, b in zip(run["length_measured"],
                                                            run["length_true"], strict=False))
@@ -231,9 +232,10 @@ def bench_hanging(
                       " ".join(d.split("-")[0] for d in run["simulator"]), lengths)
     console.print(table)
     recall = ", ".join(f"{t} {100 * v:.0f}%" for t, v in r["per_class_recall"].items())
+    agreement = ("no sequence with per-step cameras" if r["strategy_agreement"] is None
+                 else f"{100 * r['strategy_agreement']:.0f}% of the sequences read")
     console.print(f"recognition (leave one out) {100 * r['accuracy']:.1f}% ({recall}); "
-                  f"strategy agrees with the simulator in "
-                  f"{100 * r['strategy_agreement']:.0f}% of the sequences", highlight=False)
+                  f"strategy agrees with the simulator in {agreement}", highlight=False)
     _write_json(json_out, r)
 
 
