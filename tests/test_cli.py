@@ -163,3 +163,12 @@ def test_simulate_bad_options_are_one_line(tmp_path):
     assert "kind must be" in one_line_error(r)
     r = runner.invoke(app, ["bench", "simulated", "--data", str(tmp_path)])
     assert "manifest.csv" in one_line_error(r)
+
+
+def test_the_help_lists_every_command_and_keeps_brackets():
+    r = runner.invoke(app, ["--help"])
+    assert r.exit_code == 0
+    for command in ("match", "classify", "segment", "live", "bench", "simulate",
+                    "prototypes"):
+        assert command in r.output
+    assert "[sim] extra" in r.output  # rich markup once ate the brackets

@@ -24,7 +24,8 @@ bench_app = typer.Typer(help="Accuracy and speed benchmarks (print a table, writ
                         no_args_is_help=True)
 app.add_typer(bench_app, name="bench")
 simulate_app = typer.Typer(
-    help="Simulated cloth with exact ground truth (needs the [sim] extra).", no_args_is_help=True)
+    help="Simulated cloth with exact ground truth (needs the \\[sim] extra).",
+    no_args_is_help=True)
 app.add_typer(simulate_app, name="simulate")
 
 console = Console()
@@ -215,7 +216,7 @@ def demo(
     out: Path = typer.Option(Path("demo-output"), help="Folder for the demo's files."),
     jobs: int = typer.Option(None, help="Worker processes (default: all cores)."),
 ):
-    """Generate garment silhouettes, match two of them and run a small retrieval."""
+    """Generate garment silhouettes; match, retrieve, classify them; run the live loop."""
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.bench.retrieval import run_retrieval
     from garment_perception.datasets.synthetic import write_synthetic_dataset
