@@ -26,6 +26,10 @@ __all__ = ["simulate_towel", "simulate_lowest_point"]
 
 SPEED = 0.3  # m/s, lifting a flat cloth
 GARMENT_STRAIN_LIMIT = 0.35
+# VBD iterations per substep for garments: with 5, a garment hung by a long sleeve's cuff
+# stretched the edges beside the gripper by 36-64 % (the solver had not carried the load
+# along the thin sleeve; fabric itself would stretch by a fraction of a percent)
+GARMENT_ITERATIONS = 12
 FALL_DAMPING = 8.0  # 1/s, air damping while the cloth falls around a new pinch
 TABLE_Z = 0.8  # where a cloth lies before it is picked up, metres
 CELL = 0.035  # towel mesh size, metres: the cost grows with the vertex count
@@ -181,7 +185,7 @@ def simulate_towel(seed: int, *, variant: str | None = None, cell: float = CELL)
 
 
 def _hang_from_table(rest, triangles, material, start, held, *, span=None,
-                     settle=3.0, strict=False):
+                     settle=3.0, strict=False, iterations=GARMENT_ITERATIONS):
     """Pick a garment up from the table by one or two of its vertices and let it hang.
 
     Each gripper closes on a small patch around its vertex (both panels where they are
@@ -194,7 +198,7 @@ def _hang_from_table(rest, triangles, material, start, held, *, span=None,
     settled : bool
     """
     sim = ClothSimulation(rest, triangles, material, start=start, table=True,
-                          strain_limit=GARMENT_STRAIN_LIMIT)
+                          strain_limit=GARMENT_STRAIN_LIMIT, iterations=iterations)
     names = ["right", "left"][:len(held)]
     for name, v in zip(names, held, strict=True):
         sim.grasp(name, start[v])
@@ -213,7 +217,8 @@ def _hang_from_table(rest, triangles, material, start, held, *, span=None,
 
 
 def simulate_lowest_point(seed: int, *, garment: str | None = None,
-                          max_regrasps: int = 3, spacing: float = 0.05) -> Scene:
+                          max_regrasps: int = 3, spacing: float = 0.05,
+                          iterations: int = GARMENT_ITERATIONS) -> Scene:
     """Simulate the lowest-point sequence on a garment, then spread it between two grippers.
 
     Grasp anywhere, regrasp the lowest point until the hanging length stops growing,
@@ -237,6 +242,8 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
         Stop after this many regrasps even if the length still grows.
     spacing : float
         Triangle size of the garment mesh, metres.
+    iterations : int
+        VBD iterations per substep (the cost grows with them).
 
     Returns
     -------
@@ -256,7 +263,8 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     grasp = int(top_layer[rng.integers(len(top_layer))])
     steps, timings = [], {"build": 0.0, "simulate": 0.0}
     for k in range(max_regrasps + 1):
-        sim, settled = _hang_from_table(rest, triangles, material, start, [grasp])
+        sim, settled = _hang_from_table(rest, triangles, material, start, [grasp],
+                                        iterations=iterations)
         for key in timings:
             timings[key] += sim.timings[key]
         grip = sim.grippers["right"].position
@@ -280,7 +288,7 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
     lowest = int(np.argmin(steps[-1]["vertices"][:, 2]))
     span = min(length, 0.95 * float(np.linalg.norm(rest[top] - rest[lowest])))
     sim, _ = _hang_from_table(rest, triangles, material, start, [top, lowest], span=span,
-                              settle=5.0, strict=True)
+                              settle=5.0, strict=True, iterations=iterations)
     for key in timings:
         timings[key] += sim.timings[key]
     steps.append({"action": "spread", "gripper": "left", "vertex": lowest,
@@ -293,6 +301,6 @@ def simulate_lowest_point(seed: int, *, garment: str | None = None,
         uv=uv, panel=panel, camera=camera, landmarks=landmarks,
         grippers={n: g.vertices.tolist() for n, g in sim.grippers.items()},
         params={"seed": seed, "outline": outline.tolist(), "spacing": spacing,
-                "material": material.to_dict()},
+                "iterations": iterations, "material": material.to_dict()},
         steps=steps, timings=timings, max_strain=sim.max_strain(),
         grip_free_strain=sim.max_strain(away_from_grippers=True))
