@@ -122,7 +122,6 @@ def prototypes_build(
     """Choose prototypes per type from labelled data and save them."""
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.bench.recognition import build_prototype_set
-    from garment_perception.draw import draw_contour_sheet, save_image
 
     k = per_class if per_class == "auto" else int(per_class)
     protos = build_prototype_set(data, split=split or None, label_column=label_column,
@@ -139,8 +138,7 @@ def prototypes_build(
     console.print(table)
     console.print(f"unknown above cost {protos.threshold:.4f}; wrote {out}")
     if sheet is not None:
-        save_image(sheet, draw_contour_sheet(protos.contours, protos.labels))
-        console.print(f"wrote {sheet}")
+        _draw_prototypes(protos, sheet)
 
 
 @prototypes_app.command("show")
@@ -150,8 +148,6 @@ def prototypes_show(
     out: Path = typer.Option(None, help="Draw the prototypes as thumbnails here."),
 ):
     """List a prototype set (and draw it)."""
-    from garment_perception.draw import draw_contour_sheet, save_image
-
     protos = _prototypes(prototypes)
     for label in protos.types:
         n = sum(lab == label for lab in protos.labels)
@@ -159,8 +155,14 @@ def prototypes_show(
     console.print(f"method {protos.method}, {protos.n_points} points, unknown above "
                   f"{protos.threshold:.4f}", highlight=False)
     if out is not None:
-        save_image(out, draw_contour_sheet(protos.contours, protos.labels))
-        console.print(f"wrote {out}")
+        _draw_prototypes(protos, out)
+
+
+def _draw_prototypes(protos, path: Path) -> None:
+    from garment_perception.draw import draw_contour_sheet, save_image
+
+    save_image(path, draw_contour_sheet(protos.contours, protos.labels))
+    console.print(f"wrote {path}")
 
 
 @bench_app.command("recognition")
