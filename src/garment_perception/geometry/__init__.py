@@ -1,5 +1,31 @@
-"""Geometry: closed contours and the operations on them (no images, no files)."""
+"""Geometry: closed contours, lines, similarity transforms and virtual folding (no images)."""
 
 from garment_perception.geometry.contour import Contour, resample_closed, signed_area
+from garment_perception.geometry.folding import (
+    AXIS,
+    BASE,
+    FLAP,
+    FoldedPolygon,
+    fold_polygon,
+    label_outline,
+    random_fold_line,
+)
+from garment_perception.geometry.lines import Line, line_difference
+from garment_perception.geometry.transforms import apply_transform, fit_similarity
 
-__all__ = ["Contour", "resample_closed", "signed_area"]
+__all__ = [
+    "AXIS",
+    "BASE",
+    "FLAP",
+    "Contour",
+    "FoldedPolygon",
+    "Line",
+    "apply_transform",
+    "fit_similarity",
+    "fold_polygon",
+    "label_outline",
+    "line_difference",
+    "random_fold_line",
+    "resample_closed",
+    "signed_area",
+]

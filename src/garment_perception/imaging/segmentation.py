@@ -15,9 +15,11 @@ import numpy as np
 from scipy import ndimage
 
 from garment_perception.errors import BadImageError, EmptyMaskError
+from garment_perception.geometry import Contour
 from garment_perception.imaging.masks import binary_mask, select_component
+from garment_perception.imaging.tracing import trace_contour
 
-__all__ = ["segment_image", "grabcut_mask", "rgbd_mask", "clean_mask"]
+__all__ = ["segment_image", "grabcut_mask", "rgbd_mask", "clean_mask", "garment_outline"]
 
 
 def segment_image(image) -> np.ndarray:
@@ -266,3 +268,55 @@ def clean_mask(mask, *, radius: int = 2, blobs: str = "largest",
     if not m.any():
         raise EmptyMaskError("mask is empty after cleaning")
     return ndimage.binary_fill_holes(select_component(m, blobs=blobs, min_area=min_area))
+
+
+def garment_outline(shape) -> tuple[Contour, bool | None]:
+    """Return a garment's outline from a contour, mask or photo, and whether it is cut off.
+
+    Parameters
+    ----------
+    shape : Contour, ndarray of shape (H, W) bool, or ndarray of shape (H, W, 3 or 4) uint8
+        An outline (returned as it is); a mask (True on the garment; its dominant component
+        is traced); or an RGB photo, segmented by :func:`segment_image`.
+
+    Returns
+    -------
+    contour : Contour
+        Points ``(x, y)`` in pixels, origin top-left, y down.
+    cut_by_border : bool or None
+        Whether the garment touches the image border (None for a contour input).
+
+    Raises
+    ------
+    BadImageError
+        If ``shape`` is none of the above.
+    EmptyMaskError, MultipleBlobsError, ShapeTooSmallError
+        If the mask or photo holds no usable garment.
+
+    Examples
+    --------
+    >>> mask = np.zeros((20, 20), bool); mask[5:15, 4:12] = True
+    >>> contour, cut = garment_outline(mask)
+    >>> contour.area, cut
+    (63.0, False)
+    >>> garment_outline(np.zeros((4, 4), np.float32))
+    Traceback (most recent call last):
+    ...
+    garment_perception.errors.BadImageError: expected a Contour, a bool mask (H, W) or ...
+    """
+    if isinstance(shape, Contour):
+        return shape, None
+    arr = np.asarray(shape)
+    mask = None
+    if arr.ndim == 2 and arr.dtype == bool:
+        mask = arr
+    elif arr.ndim == 3 and arr.shape[2] in (3, 4) and arr.dtype == np.uint8:
+        mask = segment_image(arr)
+    if mask is None:
+        raise BadImageError(f"expected a Contour, a bool mask (H, W) or an RGB uint8 image "
+                            f"(H, W, 3); got shape {arr.shape} and dtype {arr.dtype}")
+    contour = trace_contour(mask)
+    h, w = mask.shape
+    p = contour.points
+    cut = bool((p.min() <= 0) or (p[:, 0].max() >= w - 1) or (p[:, 1].max() >= h - 1))
+    return contour, cut

@@ -6,10 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from garment_perception.errors import BadImageError
 from garment_perception.geometry import Contour
-from garment_perception.imaging.segmentation import segment_image
-from garment_perception.imaging.tracing import trace_contour
+from garment_perception.imaging.segmentation import garment_outline
 from garment_perception.recognition.prototypes import SAME_OUTLINE, PrototypeSet
 from garment_perception.shape.matching import match
 
@@ -132,7 +130,7 @@ def classify(shape, prototypes: PrototypeSet) -> Classification:
     >>> r.label, list(r.ranking)
     ('towel', ['towel', 'skirt'])
     """
-    contour, cut = _as_contour(shape)
+    contour, cut = garment_outline(shape)
     matcher = prototypes.matcher
     query = matcher.describe(contour)
     costs = matcher.costs(query)
@@ -150,22 +148,3 @@ def classify(shape, prototypes: PrototypeSet) -> Classification:
         points=m.points_a, prototype_points=m.points_b, contour=contour,
         threshold=prototypes.threshold, same_outline=SAME_OUTLINE.get(best_type, ()),
         method=prototypes.method, cut_by_border=cut)
-
-
-def _as_contour(shape) -> tuple[Contour, bool | None]:
-    if isinstance(shape, Contour):
-        return shape, None
-    arr = np.asarray(shape)
-    mask = None
-    if arr.ndim == 2 and arr.dtype == bool:
-        mask = arr
-    elif arr.ndim == 3 and arr.shape[2] in (3, 4) and arr.dtype == np.uint8:
-        mask = segment_image(arr)
-    if mask is not None:
-        contour = trace_contour(mask)
-        h, w = mask.shape
-        p = contour.points
-        cut = bool((p.min() <= 0) or (p[:, 0].max() >= w - 1) or (p[:, 1].max() >= h - 1))
-        return contour, cut
-    raise BadImageError(f"expected a Contour, a bool mask (H, W) or an RGB uint8 image "
-                        f"(H, W, 3); got shape {arr.shape} and dtype {arr.dtype}")

@@ -1,0 +1,270 @@
+"""The report's fold-detection protocol (section 5.3) on real garment outlines, and beyond it.
+
+Protocol: each garment's outline (from a photo, segmented and reviewed by eye) is folded
+virtually along lines through random pairs of its outline points (the smaller part laid
+over), turned and moved at random, and handed to :func:`detect_fold`. A fold is detected
+when the axis found on the prototype is within ``0.1`` (distance normalised by the major
+axis of the prototype's equivalent ellipse, measured from its centroid) and 5 degrees of
+the true one.
+
+Beyond the report: the same folds against a *different* garment of the type (scored in
+the image, where no common frame exists), all types competing, two folds in a row, and
+the CTU CloPeMa pants folded for real (scored against the annotated fold lines).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from garment_perception.bench._parallel import parallel_map
+from garment_perception.errors import DatasetError, GarmentPerceptionError
+from garment_perception.folding.detect import FoldParameters, detect_fold, equivalent_major_axis
+from garment_perception.folding.sequential import detect_folds
+from garment_perception.geometry import (
+    Contour,
+    Line,
+    apply_transform,
+    fold_polygon,
+    line_difference,
+)
+from garment_perception.geometry.folding import random_fold_line
+from garment_perception.imaging.io import read_image
+from garment_perception.imaging.segmentation import garment_outline
+from garment_perception.recognition.prototypes import PrototypeSet
+
+__all__ = ["FOLD_TOLERANCE", "fold_trials", "load_fold_garments", "run_fold_benchmark",
+           "score_axis"]
+
+#: Detection tolerance of the report: (normalised distance, degrees).
+FOLD_TOLERANCE = (0.1, 5.0)
+
+#: Every garment is scaled to this square root of its area (pixels), standing in for the
+#: metric scale a calibrated camera gives, so that garments from different photos compare.
+GARMENT_SIZE = 300.0
+
+
+def load_fold_garments(listing, data) -> list[dict]:
+    """Segment and trace the garments a listing names.
+
+    Parameters
+    ----------
+    listing : path-like
+        CSV with columns ``file`` (relative to ``data``), ``type`` and ``role``
+        (``prototype`` or ``second``).
+    data : path-like
+        The photo folder.
+
+    Returns
+    -------
+    list of dict
+        ``file``, ``type``, ``role`` and ``contour`` (scaled to :data:`GARMENT_SIZE`).
+
+    Raises
+    ------
+    DatasetError
+        If the listing or a photo is missing.
+    """
+    listing, data = Path(listing), Path(data)
+    if not listing.is_file():
+        raise DatasetError(f"{listing}: no such garment listing")
+    out = []
+    with listing.open(newline="", encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            path = data / row["file"]
+            if not path.is_file():
+                raise DatasetError(f"{path}: photo named in {listing.name} is missing")
+            contour, _ = garment_outline(read_image(path))
+            contour = contour.simplify(0.5)
+            scale = GARMENT_SIZE / np.sqrt(contour.area)
+            out.append({"file": row["file"], "type": row["type"], "role": row["role"],
+                        "contour": contour.transformed(scale=scale)})
+    return out
+
+
+def fold_trials(contour: Contour, n: int, *, seed: int, twice: bool = False) -> list[dict]:
+    """Draw ``n`` seeded random folds of one outline, as the report's protocol does.
+
+    Returns
+    -------
+    list of dict
+        ``lines`` (one or two :class:`Line`, in the garment's frame), ``outline`` (the
+        folded outline, turned and moved at random) and ``transform`` (the 2x3 matrix from
+        the garment's frame to the outline's).
+    """
+    rng = np.random.default_rng(seed)
+    trials = []
+    while len(trials) < n:
+        line = random_fold_line(contour, rng)
+        folded = fold_polygon(contour, line).outline
+        lines = [line]
+        if twice:
+            try:
+                second = random_fold_line(folded, rng)
+                folded = fold_polygon(folded, second).outline
+            except GarmentPerceptionError:
+                continue
+            lines.append(second)
+        angle, shift = rng.uniform(0, 2 * np.pi), rng.uniform(-100, 100, size=2)
+        rot = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        centre = folded.centroid
+        matrix = np.column_stack([rot, centre + shift - rot @ centre])
+        trials.append({"lines": lines, "outline": Contour(apply_transform(matrix, folded.points)),
+                       "transform": matrix})
+    return trials
+
+
+def score_axis(found: Line | None, truth: Line, *, origin, scale: float) -> tuple[float, float]:
+    """Normalised distance and angle (degrees) between two axes; ``inf`` when none found."""
+    if found is None:
+        return float("inf"), float("inf")
+    d_rho, d_theta = line_difference(found.shifted_origin(origin), truth.shifted_origin(origin))
+    return d_rho / scale, float(np.degrees(d_theta))
+
+
+def _within(d_rho: float, d_theta: float) -> bool:
+    return d_rho <= FOLD_TOLERANCE[0] and d_theta <= FOLD_TOLERANCE[1]
+
+
+def _run_trial(job) -> dict:
+    """One folded outline through detection; scored on the prototype and in the image."""
+    trial, garment, prototypes, truth_index, params, twice = job
+    contour = garment["contour"]
+    origin, scale = contour.centroid, equivalent_major_axis(contour)
+    record = {"type": garment["type"], "file": garment["file"]}
+    try:
+        if twice:
+            found = detect_folds(trial["outline"], prototypes, parameters=params)
+            axes = list(found.axes)
+            record.update(label=found.label, folded=found.folded, cost=found.cost,
+                          seconds=found.timings.get("total", 0.0))
+            scores = [[score_axis(a, t, origin=origin, scale=scale) for a in axes]
+                      for t in trial["lines"]]
+            # the order of two folds is not observable when they do not overlap: score
+            # the better assignment of found axes to true ones
+            both = 0
+            for order in ((0, 1), (1, 0)):
+                if len(axes) == 2 and all(_within(*scores[t][order[t]]) for t in (0, 1)):
+                    both = 1
+            record.update(both=both, n_found=len(axes))
+            return record
+        found = detect_fold(trial["outline"], prototypes, parameters=params)
+    except GarmentPerceptionError as exc:
+        record.update(error=str(exc), detected=False, label=None)
+        return record
+    truth = trial["lines"][0]
+    d_rho, d_theta = score_axis(found.axis, truth, origin=origin, scale=scale)
+    same_prototype = truth_index is not None and found.prototype == truth_index
+    # in the image: the visible axis found against the true line carried into the image
+    matrix = trial["transform"]
+    true_image = truth.transformed(matrix)
+    found_image = (Line.through(*found.observed_axis) if len(found.observed_axis) == 2
+                   else None)
+    i_rho, i_theta = score_axis(found_image, true_image,
+                                origin=trial["outline"].centroid, scale=scale)
+    record.update(
+        label=found.label, folded=found.folded, cost=found.cost,
+        d_rho=d_rho if same_prototype else None, d_theta=d_theta if same_prototype else None,
+        detected=bool(found.folded and same_prototype and _within(d_rho, d_theta)),
+        image_d_rho=i_rho, image_d_theta=i_theta,
+        image_detected=bool(found.folded and _within(i_rho, i_theta)),
+        seconds=sum(found.timings.values()),
+        verification_seconds=found.timings.get("verification", 0.0))
+    return record
+
+
+def run_fold_benchmark(garments: list[dict], *, mode: str = "same", folds: int = 60,
+                       seed: int = 0, parameters: FoldParameters | None = None,
+                       jobs: int = 1, quiet: bool = False) -> dict:
+    """Fold every ``prototype`` garment ``folds`` times and detect the folds.
+
+    Parameters
+    ----------
+    garments : list of dict
+        From :func:`load_fold_garments`.
+    mode : {"same", "cross", "types", "twice"}
+        ``same``: the garment is its own and only prototype (the report's protocol);
+        ``cross``: the ``second`` garment of the type is folded, the ``prototype`` one
+        detects; ``types``: all prototypes compete (type discrimination); ``twice``: two
+        folds in a row, the garment its own prototype, both axes must be found.
+    folds, seed
+        Folds per garment and the seed they are drawn from (garment ``i`` uses
+        ``seed + i``).
+    parameters : FoldParameters, optional
+    jobs : int
+        Worker processes.
+
+    Returns
+    -------
+    dict
+        ``records`` (one per fold), ``per_type`` and ``overall`` summaries, JSON-ready.
+    """
+    if mode not in ("same", "cross", "types", "twice"):
+        raise ValueError(f"mode must be same, cross, types or twice, got {mode!r}")
+    params = parameters or FoldParameters()
+    protos = [g for g in garments if g["role"] == "prototype"]
+    if not protos:
+        raise DatasetError("the listing has no garment with role 'prototype'")
+    everyone = PrototypeSet(tuple(g["type"] for g in protos),
+                            tuple(g["contour"] for g in protos),
+                            tuple(g["file"] for g in protos))
+    jobs_list = []
+    for i, proto in enumerate(protos):
+        folded = proto
+        if mode == "cross":
+            folded = next((g for g in garments
+                           if g["role"] == "second" and g["type"] == proto["type"]), None)
+            if folded is None:
+                raise DatasetError(f"no second garment of type {proto['type']!r}")
+        if mode == "types":
+            prototypes, truth_index = everyone, i
+        else:
+            prototypes = PrototypeSet((proto["type"],), (proto["contour"],), (proto["file"],))
+            truth_index = 0 if mode != "cross" else None
+        for trial in fold_trials(folded["contour"], folds, seed=seed + i,
+                                 twice=mode == "twice"):
+            jobs_list.append((trial, folded, prototypes, truth_index, params,
+                              mode == "twice"))
+    records = parallel_map(_run_trial, jobs_list, jobs=jobs, label=f"folds ({mode})",
+                           quiet=quiet)
+    return {"mode": mode, "folds_per_garment": folds, "seed": seed,
+            "tolerance": {"d_rho": FOLD_TOLERANCE[0], "d_theta_degrees": FOLD_TOLERANCE[1]},
+            "parameters": dict(params.__dict__),
+            "garments": [{"type": g["type"], "file": g["file"], "role": g["role"]}
+                         for g in garments],
+            "per_type": _summaries(records, mode), "overall": _summary(records, mode),
+            "records": records}
+
+
+def _summaries(records, mode) -> dict:
+    types = sorted({r["type"] for r in records})
+    return {t: _summary([r for r in records if r["type"] == t], mode) for t in types}
+
+
+def _summary(records, mode) -> dict:
+    n = len(records)
+    out = {"folds": n, "errors": sum("error" in r for r in records)}
+    if mode == "twice":
+        out["both_detected"] = float(np.mean([r.get("both", 0) for r in records]))
+        out["seconds_mean"] = float(np.mean([r.get("seconds", 0.0) for r in records]))
+        return out
+    hits = [r for r in records if r.get("detected")]
+    out.update(
+        detected=len(hits) / n if n else 0.0,
+        image_detected=float(np.mean([r.get("image_detected", False) for r in records])),
+        type_right=float(np.mean([r.get("label") == r["type"] for r in records])),
+        not_folded=sum(1 for r in records if r.get("folded") is False),
+        seconds_mean=float(np.mean([r.get("seconds", 0.0) for r in records])),
+        verification_share=float(np.sum([r.get("verification_seconds", 0.0)
+                                         for r in records])
+                                 / max(np.sum([r.get("seconds", 0.0) for r in records]),
+                                       1e-12)))
+    if hits and mode != "cross":
+        # the report's table: mean and std over the detected folds (its outliers dropped)
+        dr = np.array([r["d_rho"] for r in hits])
+        dt = np.array([r["d_theta"] for r in hits])
+        out.update(d_rho_mean=float(dr.mean()), d_rho_std=float(dr.std()),
+                   d_theta_mean=float(dt.mean()), d_theta_std=float(dt.std()))
+    return out

@@ -1,0 +1,30 @@
+"""Folded garments (report section 5): where the fold axis runs on the unfolded template."""
+
+from garment_perception.folding.detect import (
+    FoldCandidate,
+    FoldDetection,
+    FoldParameters,
+    detect_fold,
+    equivalent_major_axis,
+)
+from garment_perception.folding.hypotheses import (
+    AxisHypothesis,
+    aggregate_hypotheses,
+    axis_hypotheses,
+    candidate_sides,
+)
+from garment_perception.folding.sequential import FoldSequence, detect_folds
+
+__all__ = [
+    "AxisHypothesis",
+    "FoldCandidate",
+    "FoldDetection",
+    "FoldParameters",
+    "FoldSequence",
+    "aggregate_hypotheses",
+    "axis_hypotheses",
+    "candidate_sides",
+    "detect_fold",
+    "detect_folds",
+    "equivalent_major_axis",
+]
