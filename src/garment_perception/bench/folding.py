@@ -157,6 +157,8 @@ def _run_trial(job) -> dict:
     truth = trial["lines"][0]
     d_rho, d_theta = score_axis(found.axis, truth, origin=origin, scale=scale)
     same_prototype = truth_index is not None and found.prototype == truth_index
+    if not same_prototype:  # scored in the image only
+        d_rho = d_theta = float("inf")
     # in the image: the visible axis found against the true line carried into the image
     matrix = trial["transform"]
     true_image = truth.transformed(matrix)
@@ -166,7 +168,7 @@ def _run_trial(job) -> dict:
                                 origin=trial["outline"].centroid, scale=scale)
     record.update(
         label=found.label, folded=found.folded, cost=found.cost,
-        d_rho=d_rho if same_prototype else None, d_theta=d_theta if same_prototype else None,
+        d_rho=d_rho, d_theta=d_theta,
         detected=bool(found.folded and same_prototype and _within(d_rho, d_theta)),
         image_d_rho=i_rho, image_d_theta=i_theta,
         image_detected=bool(found.folded and _within(i_rho, i_theta)),
@@ -238,6 +240,21 @@ def run_fold_benchmark(garments: list[dict], *, mode: str = "same", folds: int =
             "records": records}
 
 
+def _mismatch(record: dict, mode: str) -> bool:
+    """Tell whether a verified fold is far from the truth (twice the tolerance) or mistyped.
+
+    The report's "mismatches": a wrong hypothesis verified, not an axis found a little
+    off. ``cross`` is judged in the image (there is no common frame on the prototype).
+    """
+    if not record.get("folded"):
+        return False
+    if record.get("label") != record["type"]:
+        return True
+    d_rho, d_theta = ((record["image_d_rho"], record["image_d_theta"]) if mode == "cross"
+                      else (record["d_rho"], record["d_theta"]))
+    return d_rho > 2 * FOLD_TOLERANCE[0] or d_theta > 2 * FOLD_TOLERANCE[1]
+
+
 def _summaries(records, mode) -> dict:
     types = sorted({r["type"] for r in records})
     return {t: _summary([r for r in records if r["type"] == t], mode) for t in types}
@@ -252,6 +269,7 @@ def _summary(records, mode) -> dict:
         return out
     hits = [r for r in records if r.get("detected")]
     out.update(
+        mismatches=sum(1 for r in records if _mismatch(r, mode)),
         detected=len(hits) / n if n else 0.0,
         image_detected=float(np.mean([r.get("image_detected", False) for r in records])),
         type_right=float(np.mean([r.get("label") == r["type"] for r in records])),

@@ -363,6 +363,7 @@ def simulate_dataset_command(
         raise typer.Exit(1)
 
 
-# the recognition and live commands register themselves on `app` and `bench_app`
+# the recognition, folding and live commands register themselves on `app` and `bench_app`
+from garment_perception.cli import folding as _folding  # noqa: E402, F401
 from garment_perception.cli import live as _live  # noqa: E402, F401
 from garment_perception.cli import recognition as _recognition  # noqa: E402, F401

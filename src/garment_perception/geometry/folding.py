@@ -86,8 +86,8 @@ def fold_polygon(points, line: Line, *, flap: str = "smaller") -> FoldedPolygon:
     ------
     DegenerateContourError
         If the polygon is degenerate, the line does not cut it into two parts, or the folded
-        shape falls apart into several pieces (a line through a concave polygon can leave a
-        piece of the base unconnected to the rest).
+        shape falls apart into several pieces (reflection keeps every contact along the
+        axis, so only parts touching at single points can).
     ValueError
         If ``flap`` is not one of the names above.
 

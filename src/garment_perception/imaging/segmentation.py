@@ -275,9 +275,11 @@ def garment_outline(shape) -> tuple[Contour, bool | None]:
 
     Parameters
     ----------
-    shape : Contour, ndarray of shape (H, W) bool, or ndarray of shape (H, W, 3 or 4) uint8
-        An outline (returned as it is); a mask (True on the garment; its dominant component
-        is traced); or an RGB photo, segmented by :func:`segment_image`.
+    shape : Contour, ndarray of shape (N, 2), ndarray of shape (H, W) bool, or ndarray of
+        shape (H, W, 3 or 4) uint8
+        An outline (returned as it is) or its vertices ``(x, y)``; a mask (True on the
+        garment; its dominant component is traced); or an RGB photo, segmented by
+        :func:`segment_image`.
 
     Returns
     -------
@@ -292,6 +294,8 @@ def garment_outline(shape) -> tuple[Contour, bool | None]:
         If ``shape`` is none of the above.
     EmptyMaskError, MultipleBlobsError, ShapeTooSmallError
         If the mask or photo holds no usable garment.
+    DegenerateContourError
+        If the vertices given make no polygon.
 
     Examples
     --------
@@ -307,6 +311,8 @@ def garment_outline(shape) -> tuple[Contour, bool | None]:
     if isinstance(shape, Contour):
         return shape, None
     arr = np.asarray(shape)
+    if arr.ndim == 2 and arr.shape[1] == 2 and arr.dtype != bool:
+        return Contour(arr), None
     mask = None
     if arr.ndim == 2 and arr.dtype == bool:
         mask = arr
