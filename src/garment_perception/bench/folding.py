@@ -35,8 +35,8 @@ from garment_perception.imaging.io import read_image
 from garment_perception.imaging.segmentation import garment_outline
 from garment_perception.recognition.prototypes import PrototypeSet
 
-__all__ = ["FOLD_TOLERANCE", "fold_trials", "load_fold_garments", "run_fold_benchmark",
-           "score_axis"]
+__all__ = ["FOLD_TOLERANCE", "fold_trials", "load_fold_garments", "run_ctu_folds",
+           "run_fold_benchmark", "score_axis"]
 
 #: Detection tolerance of the report: (normalised distance, degrees).
 FOLD_TOLERANCE = (0.1, 5.0)
@@ -286,3 +286,60 @@ def _summary(records, mode) -> dict:
         out.update(d_rho_mean=float(dr.mean()), d_rho_std=float(dr.std()),
                    d_theta_mean=float(dt.mean()), d_theta_std=float(dt.std()))
     return out
+
+
+def run_ctu_folds(folder, *, flat: str = "cloA00023.yaml", folded: str = "cloA02321.yaml",
+                  parameters: FoldParameters | None = None) -> dict:
+    """Detect the folds of the CTU CloPeMa folded pants against their own flat view.
+
+    The two pictures were taken by the same camera over the same floor, so the flat
+    pants, segmented the same way, are a prototype in the same units. Dark pants on a
+    light floor whose right edge is in shadow: the silhouettes are the darkest class of a
+    three-class Otsu threshold of the grey image (two-class Otsu takes in the shadow,
+    GrabCut the spot-lit floor). Each annotated fold line (the two vertices named
+    ``fold_k``) is compared with the nearest detected axis in the image; distances are
+    normalised by the major axis of the flat pants.
+
+    Returns
+    -------
+    dict
+        The detected axes, their errors against each annotated fold, timings; JSON-ready.
+    """
+    import cv2
+    from skimage.filters import threshold_multiotsu
+
+    from garment_perception.datasets.ctu import read_ctu_annotation
+    from garment_perception.imaging.masks import binary_mask
+    from garment_perception.imaging.tracing import trace_contour
+
+    root = Path(folder)
+    root = root / "example" if (root / "example").is_dir() else root
+    params = parameters or FoldParameters()
+    outlines, notes = {}, {}
+    for key, name in (("flat", flat), ("folded", folded)):
+        note = read_ctu_annotation(root / name)
+        grey = cv2.cvtColor(read_image(root / note.rgb), cv2.COLOR_RGB2GRAY)
+        dark = binary_mask(grey, polarity="dark",
+                           threshold=float(threshold_multiotsu(grey, classes=3)[0]))
+        outlines[key] = trace_contour(dark).simplify(0.5)
+        notes[key] = note
+    prototypes = PrototypeSet((notes["flat"].type,), (outlines["flat"],), (flat,))
+    found = detect_folds(outlines["folded"], prototypes, parameters=params)
+    scale = equivalent_major_axis(outlines["flat"])
+    origin = outlines["folded"].centroid
+    truths = notes["folded"].fold_lines
+    errors = {}
+    for name, (line, _) in truths.items():
+        scored = [score_axis(a, line, origin=origin, scale=scale) for a in found.observed_axes]
+        d_rho, d_theta = min(scored, key=lambda e: e[1] + 100 * e[0]) if scored else (
+            float("inf"), float("inf"))
+        errors[name] = {"d_rho": d_rho, "d_theta_degrees": d_theta,
+                        "detected": _within(d_rho, d_theta)}
+    single = detect_fold(outlines["folded"], prototypes, parameters=params)
+    return {"flat": flat, "folded": folded, "result": found.to_dict(),
+            "single_fold": {k: v for k, v in single.to_dict().items() if k != "fragments"},
+            "annotated_folds": {n: {"theta_degrees": float(np.degrees(ln.theta)),
+                                    "rho": ln.rho, "ends": ends.round(1).tolist()}
+                                for n, (ln, ends) in truths.items()},
+            "errors": errors, "normalised_by": "major axis of the flat pants",
+            "flat_major_axis_px": scale}

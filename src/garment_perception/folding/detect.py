@@ -36,6 +36,7 @@ from garment_perception.geometry import (
     apply_transform,
     fit_similarity,
     fold_polygon,
+    polygon_region,
 )
 from garment_perception.imaging.segmentation import garment_outline
 from garment_perception.recognition.prototypes import PrototypeSet
@@ -306,7 +307,7 @@ def detect_fold(shape, prototypes: PrototypeSet, *,
         hypotheses[k] = _prototype_hypotheses(observed_outline, proto, params)
     t1 = time.perf_counter()
     observed = describe(observed_outline, n_points=params.verify_points)
-    observed_region = shapely.Polygon(observed_outline.points)
+    observed_region = polygon_region(observed_outline)
     candidates = []
     for k, proto in enumerate(prototypes.contours):
         label = prototypes.labels[k]
@@ -375,7 +376,7 @@ def _prototype_hypotheses(observed: Contour, prototype: Contour,
                               min_length=params.min_match_length, max_length=max_length)
     sides = candidate_sides(obs_pts, tolerance=params.side_tolerance * spacing,
                             min_points=params.min_side)
-    eroded = shapely.Polygon(prototype.points).buffer(-params.erosion * spacing)
+    eroded = polygon_region(prototype).buffer(-params.erosion * spacing)
     if eroded.is_empty:
         return []
     singles = axis_hypotheses(obs_pts, proto_pts, matches, sides, eroded=eroded,
@@ -396,9 +397,7 @@ def _verify(predicted: Contour, observed, observed_region, params: FoldParameter
         return m.cost, m
     transform, _ = fit_similarity(m.points_a[m.pairs[:, 0]], m.points_b[m.pairs[:, 1]],
                                   reflection=m.mirrored)
-    placed = shapely.Polygon(apply_transform(transform, predicted.points))
-    if not placed.is_valid:
-        placed = shapely.make_valid(placed)
+    placed = polygon_region(apply_transform(transform, predicted.points))
     union = shapely.union(placed, observed_region).area
     iou = shapely.intersection(placed, observed_region).area / union if union > 0 else 0.0
     return m.cost + params.overlap_weight * (1.0 - iou), m
@@ -414,7 +413,7 @@ def _folded_result(best: FoldCandidate, folded: FoldedPolygon, m, contour, candi
     fragments[m.pairs[:, 1]] = _labels_at(folded, pred_pts)[m.pairs[:, 0]]
     segment = best.axis.segments_inside(prototype.points)
     segment = segment[0] if len(segment) else np.zeros((0, 2))
-    observed_axis = _observed_axis(folded, transform, segment)
+    observed_axis = _observed_axis(folded, transform, segment, obs_pts, fragments)
     return FoldDetection(
         folded=is_folded, label=best.label, prototype=best.prototype, axis=best.axis,
         axis_segment=segment, observed_axis=observed_axis, flap=best.flap, cost=best.cost,
@@ -444,8 +443,22 @@ def _labels_at(folded: FoldedPolygon, points) -> np.ndarray:
     return folded.labels[nearest]
 
 
-def _observed_axis(folded: FoldedPolygon, transform, segment) -> np.ndarray:
-    """Map the visible fold line (the extent of the AXIS edges) into the observed image."""
+def _observed_axis(folded: FoldedPolygon, transform, segment, points,
+                   fragments) -> np.ndarray:
+    """Locate the fold line in the observed image.
+
+    The fold line is part of the observed outline, so where the verification assigned a
+    run of observed points to it, the line is fitted to those points themselves (exact
+    whatever the prototype's shape); otherwise the prototype's visible fold edges are
+    mapped through ``transform``.
+    """
+    run = _longest_run(fragments == AXIS)
+    if len(run) >= 3:
+        pts = points[run]
+        centre = pts.mean(axis=0)
+        direction = np.linalg.svd(pts - centre)[2][0]
+        t = (pts - centre) @ direction
+        return centre + np.outer([t.min(), t.max()], direction)
     outline = folded.outline.points
     on_axis = folded.labels == AXIS
     if not on_axis.any():
@@ -454,3 +467,22 @@ def _observed_axis(folded: FoldedPolygon, transform, segment) -> np.ndarray:
     t = ends @ folded.line.direction
     return apply_transform(transform, ends[[np.argmin(t), np.argmax(t)]])
 
+
+def _longest_run(flags: np.ndarray) -> np.ndarray:
+    """Return the indices of the longest cyclic run of True values (empty if none)."""
+    n = len(flags)
+    if not flags.any():
+        return np.zeros(0, np.int64)
+    if flags.all():
+        return np.arange(n)
+    start = int(np.argmin(flags))  # a False position: runs do not wrap past it
+    order = (start + np.arange(n)) % n
+    best, current = [], []
+    for i in order:
+        if flags[i]:
+            current.append(i)
+            if len(current) > len(best):
+                best = list(current)
+        else:
+            current = []
+    return np.array(best, dtype=np.int64)

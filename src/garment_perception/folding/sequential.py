@@ -17,7 +17,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import shapely
 
 from garment_perception.errors import DegenerateContourError
 from garment_perception.folding.detect import (
@@ -26,7 +25,7 @@ from garment_perception.folding.detect import (
     _verify,
     detect_fold,
 )
-from garment_perception.geometry import Contour, fold_polygon
+from garment_perception.geometry import Contour, Line, fit_similarity, fold_polygon, polygon_region
 from garment_perception.imaging.segmentation import garment_outline
 from garment_perception.recognition.prototypes import PrototypeSet
 from garment_perception.shape.matching import describe
@@ -49,6 +48,10 @@ class FoldSequence:
     axes : tuple of Line
         The fold axes in the order they were made, each on the prototype as the folds
         before it left it (the part that stays in place keeps the prototype's frame).
+    observed_axes : tuple of Line
+        The same axes in the observed image, through the similarity fitted to the final
+        verification's correspondences (a first axis that the second fold moved is shown
+        where it was before).
     cost : float
         Verification cost of the whole sequence.
     single_cost : float
@@ -64,6 +67,7 @@ class FoldSequence:
     label: str
     prototype: int
     axes: tuple
+    observed_axes: tuple
     cost: float
     single_cost: float
     contour: Contour
@@ -73,8 +77,8 @@ class FoldSequence:
     def to_dict(self) -> dict:
         """Return a JSON-ready dict."""
         return {"folded": self.folded, "label": self.label, "prototype": self.prototype,
-                "axes": [{"theta": a.theta, "rho": a.rho,
-                          "theta_degrees": float(np.degrees(a.theta))} for a in self.axes],
+                "axes": [_line_dict(a) for a in self.axes],
+                "observed_axes": [_line_dict(a) for a in self.observed_axes],
                 "cost": self.cost, "single_cost": self.single_cost, "reason": self.reason,
                 "timings": self.timings}
 
@@ -124,7 +128,7 @@ def detect_folds(shape, prototypes: PrototypeSet, *, parameters: FoldParameters 
     contour, _ = garment_outline(shape)
     outline = contour.simplify(0.5)
     observed = describe(outline, n_points=params.verify_points)
-    region = shapely.Polygon(outline.points)
+    region = polygon_region(outline)
     best = None  # (cost, prototype index, (axis1, axis2))
     for k, proto in enumerate(prototypes.contours):
         firsts = _prototype_hypotheses(outline, proto, params)[:first_candidates]
@@ -138,15 +142,23 @@ def detect_folds(shape, prototypes: PrototypeSet, *, parameters: FoldParameters 
                     twice = fold_polygon(once, h2.line).outline
                 except DegenerateContourError:
                     continue
-                cost, _ = _verify(twice, observed, region, params)
+                cost, m = _verify(twice, observed, region, params)
                 if best is None or cost < best[0]:
-                    best = (cost, k, (h1.line, h2.line))
+                    best = (cost, k, (h1.line, h2.line), m)
     timings = {"single": sum(single.timings.values()), "total": time.perf_counter() - t0}
     if best is not None and best[0] < (1.0 - min_gain) * single.cost \
             and best[0] <= params.max_cost:
-        cost, k, axes = best
-        return FoldSequence(True, prototypes.labels[k], k, axes, float(cost), single.cost,
-                            contour, "", timings)
+        cost, k, axes, m = best
+        transform, _ = fit_similarity(m.points_a[m.pairs[:, 0]], m.points_b[m.pairs[:, 1]],
+                                      reflection=m.mirrored)
+        return FoldSequence(True, prototypes.labels[k], k, axes,
+                            tuple(a.transformed(transform) for a in axes), float(cost),
+                            single.cost, contour, "", timings)
     axes = (single.axis,) if single.folded else ()
-    return FoldSequence(single.folded, single.label, single.prototype, axes, single.cost,
-                        single.cost, contour, single.reason, timings)
+    seen = (Line.through(*single.observed_axis),) if single.folded else ()
+    return FoldSequence(single.folded, single.label, single.prototype, axes, seen,
+                        single.cost, single.cost, contour, single.reason, timings)
+
+
+def _line_dict(line: Line) -> dict:
+    return {"theta": line.theta, "rho": line.rho, "theta_degrees": float(np.degrees(line.theta))}

@@ -1,6 +1,11 @@
 """Geometry: closed contours, lines, similarity transforms and virtual folding (no images)."""
 
-from garment_perception.geometry.contour import Contour, resample_closed, signed_area
+from garment_perception.geometry.contour import (
+    Contour,
+    polygon_region,
+    resample_closed,
+    signed_area,
+)
 from garment_perception.geometry.folding import (
     AXIS,
     BASE,
@@ -25,6 +30,7 @@ __all__ = [
     "fold_polygon",
     "label_outline",
     "line_difference",
+    "polygon_region",
     "random_fold_line",
     "resample_closed",
     "signed_area",

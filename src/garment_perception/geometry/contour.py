@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+import shapely
 from scipy.ndimage import gaussian_filter1d
 
 from garment_perception.errors import DegenerateContourError
 
-__all__ = ["Contour", "signed_area"]
+__all__ = ["Contour", "polygon_region", "signed_area"]
 
 #: Fewest distinct points a contour may have.
 MIN_POINTS = 3
@@ -287,6 +288,33 @@ def signed_area(points) -> float:
         return 0.0
     q = np.roll(p, -1, axis=0)
     return float((p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]).sum() / 2.0)
+
+
+def polygon_region(points) -> shapely.Geometry:
+    """Return the region a closed outline encloses, as a valid shapely geometry.
+
+    A traced outline can touch itself at a pixel (a thin bridge of the mask), which makes
+    an invalid polygon that GEOS refuses to clip; such a polygon is repaired with
+    ``shapely.make_valid`` (it may become a MultiPolygon).
+
+    Parameters
+    ----------
+    points : array_like of shape (N, 2) or Contour
+        Vertices ``(x, y)``.
+
+    Returns
+    -------
+    shapely Polygon or MultiPolygon
+
+    Examples
+    --------
+    >>> bowtie = polygon_region([[0, 0], [2, 2], [2, 0], [0, 2]])
+    >>> bowtie.geom_type, bowtie.area
+    ('MultiPolygon', 2.0)
+    """
+    pts = points.points if isinstance(points, Contour) else np.asarray(points, dtype=float)
+    poly = shapely.Polygon(pts)
+    return poly if poly.is_valid else shapely.make_valid(poly)
 
 
 def resample_closed(points: np.ndarray, n: int) -> np.ndarray:

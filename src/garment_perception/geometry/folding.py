@@ -19,7 +19,7 @@ import shapely
 from shapely import affinity
 
 from garment_perception.errors import DegenerateContourError
-from garment_perception.geometry.contour import Contour
+from garment_perception.geometry.contour import Contour, polygon_region
 from garment_perception.geometry.lines import Line
 
 __all__ = ["AXIS", "BASE", "FLAP", "FoldedPolygon", "fold_polygon", "label_outline",
@@ -112,9 +112,7 @@ def fold_polygon(points, line: Line, *, flap: str = "smaller") -> FoldedPolygon:
         raise ValueError("flap must be 'smaller', 'larger', 'positive' or 'negative', "
                          f"got {flap!r}")
     contour = points if isinstance(points, Contour) else Contour(points)
-    poly = shapely.Polygon(contour.points)
-    if not poly.is_valid:
-        poly = shapely.make_valid(poly)
+    poly = polygon_region(contour)
     positive, negative = (shapely.intersection(poly, _half_plane(line, poly, s))
                           for s in (1.0, -1.0))
     if min(positive.area, negative.area) <= _SLIVER * poly.area:

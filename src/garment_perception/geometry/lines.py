@@ -13,6 +13,7 @@ import numpy as np
 import shapely
 
 from garment_perception.errors import DegenerateContourError
+from garment_perception.geometry.contour import polygon_region
 
 __all__ = ["Line", "line_difference"]
 
@@ -120,7 +121,7 @@ class Line:
             Each piece as its two end points ``(x, y)``, longest first; ``K = 0`` when the
             line misses the polygon.
         """
-        poly = polygon if isinstance(polygon, shapely.Geometry) else shapely.Polygon(polygon)
+        poly = polygon if isinstance(polygon, shapely.Geometry) else polygon_region(polygon)
         x0, y0, x1, y1 = poly.bounds
         reach = 2.0 * (np.hypot(x1 - x0, y1 - y0) + abs(self.rho) + 1.0)
         centre = self.normal * self.rho
