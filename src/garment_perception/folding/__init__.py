@@ -14,6 +14,7 @@ from garment_perception.folding.hypotheses import (
     candidate_sides,
 )
 from garment_perception.folding.sequential import FoldSequence, detect_folds
+from garment_perception.folding.unfold import UnfoldingMove, height_above_table, unfolding_move
 
 __all__ = [
     "AxisHypothesis",
@@ -21,10 +22,13 @@ __all__ = [
     "FoldDetection",
     "FoldParameters",
     "FoldSequence",
+    "UnfoldingMove",
     "aggregate_hypotheses",
     "axis_hypotheses",
     "candidate_sides",
     "detect_fold",
     "detect_folds",
     "equivalent_major_axis",
+    "height_above_table",
+    "unfolding_move",
 ]

@@ -200,6 +200,9 @@ class FoldDetection:
         over) or 2 (AXIS, the fold line), from the matched virtual fold; -1 unmatched.
     predicted : ndarray of shape (k, 2), float64
         The virtually folded prototype mapped into the observed image.
+    flap_region, base_region : ndarray of shape (k, 2), float64
+        Outlines, in the observed image, of the part laid over (in its folded place) and
+        of the part left in place (empty when not folded).
     contour : Contour
         The observed outline.
     alternatives : tuple of FoldCandidate
@@ -222,6 +225,8 @@ class FoldDetection:
     points: np.ndarray
     fragments: np.ndarray
     predicted: np.ndarray
+    flap_region: np.ndarray
+    base_region: np.ndarray
     contour: Contour
     alternatives: tuple
     reason: str = ""
@@ -418,7 +423,9 @@ def _folded_result(best: FoldCandidate, folded: FoldedPolygon, m, contour, candi
         folded=is_folded, label=best.label, prototype=best.prototype, axis=best.axis,
         axis_segment=segment, observed_axis=observed_axis, flap=best.flap, cost=best.cost,
         transform=transform, points=obs_pts, fragments=fragments,
-        predicted=apply_transform(transform, folded.outline.points), contour=contour,
+        predicted=apply_transform(transform, folded.outline.points),
+        flap_region=apply_transform(transform, _exterior(folded.flap)),
+        base_region=apply_transform(transform, _exterior(folded.base)), contour=contour,
         alternatives=tuple(c[0] for c in candidates), reason=reason, timings=timings)
 
 
@@ -430,8 +437,15 @@ def _unfolded_result(best, m, contour, candidates, reason, timings, prototype):
         axis_segment=np.zeros((0, 2)), observed_axis=np.zeros((0, 2)), flap="",
         cost=best.cost, transform=transform, points=m.points_b,
         fragments=np.full(len(m.points_b), -1, np.int8),
-        predicted=apply_transform(transform, prototype.points), contour=contour,
+        predicted=apply_transform(transform, prototype.points), flap_region=np.zeros((0, 2)),
+        base_region=np.zeros((0, 2)), contour=contour,
         alternatives=tuple(c[0] for c in candidates), reason=reason, timings=timings)
+
+
+def _exterior(region) -> np.ndarray:
+    """Exterior vertices of a region's largest polygon."""
+    largest = max(shapely.get_parts(region), key=lambda g: g.area)
+    return np.asarray(largest.exterior.coords)[:-1]
 
 
 def _labels_at(folded: FoldedPolygon, points) -> np.ndarray:
