@@ -10,7 +10,7 @@ import numpy as np
 from garment_perception.errors import BadImageError
 
 __all__ = ["draw_match", "draw_classification", "draw_confusion", "draw_contour_sheet",
-           "save_image"]
+           "draw_fold", "save_image"]
 
 
 def draw_match(match, *, size: int = 360, every: int = 3, title: str | None = None):
@@ -100,6 +100,72 @@ def draw_classification(image, result, *, mask=None, every: int = 4):
         cv2.putText(canvas, text, (8, round(28 * scale)), cv2.FONT_HERSHEY_SIMPLEX, scale,
                     colour, thick, cv2.LINE_AA)
     return canvas
+
+
+def draw_fold(image, detection, *, move=None, prototype=None, panel: int = 260):
+    """Draw a fold detection: the folded prototype on the garment, the axis, the flap.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W, 3) uint8 or (H, W) bool
+        The photo or mask the outline came from.
+    detection : garment_perception.folding.FoldDetection
+    move : garment_perception.folding.UnfoldingMove, optional
+        Drawn as an arrow from the grasp to the place point.
+    prototype : Contour, optional
+        The unfolded prototype; drawn with the axis on it in a panel on the right.
+    panel : int
+        Side in pixels of that panel.
+
+    Returns
+    -------
+    ndarray of shape (H, W + panel, 3) or (H, W, 3), uint8
+        RGB picture: observed outline green, folded prototype magenta, flap tinted
+        orange, fold line red, move yellow.
+    """
+    img = np.asarray(image)
+    canvas = (np.where(img, 255, 0).astype(np.uint8)[:, :, None].repeat(3, 2)
+              if img.ndim == 2 else img[:, :, :3].astype(np.uint8).copy())
+    width = max(1, round(max(canvas.shape[:2]) / 250))
+    if detection.folded and len(detection.flap_region):
+        tint = canvas.copy()
+        flap = move.flap if move is not None else detection.flap_region
+        cv2.fillPoly(tint, [_fixed(flap)], (255, 150, 40), cv2.LINE_AA, shift=4)
+        canvas = cv2.addWeighted(canvas, 0.6, tint, 0.4, 0)
+        cv2.polylines(canvas, [_fixed(detection.predicted)], True, (230, 40, 230), width,
+                      cv2.LINE_AA, shift=4)
+    cv2.polylines(canvas, [_fixed(detection.contour.points)], True, (40, 220, 40), width,
+                  cv2.LINE_AA, shift=4)
+    if len(detection.observed_axis) == 2:
+        a, b = _fixed(detection.observed_axis)[:, 0]
+        cv2.line(canvas, tuple(a), tuple(b), (230, 30, 30), 2 * width, cv2.LINE_AA, shift=4)
+    if move is not None:
+        g, p = _fixed(np.array([move.grasp, move.place]))[:, 0]
+        cv2.arrowedLine(canvas, tuple(g), tuple(p), (250, 220, 0), 2 * width, cv2.LINE_AA,
+                        shift=4, tipLength=0.08)
+    text = (f"{detection.label}: fold (cost {detection.cost:.3f})" if detection.folded
+            else f"{detection.label}: no fold ({detection.reason})")
+    scale = max(0.5, canvas.shape[1] / 900)
+    for colour, thick in (((0, 0, 0), 4), ((255, 255, 255), 1)):
+        cv2.putText(canvas, text, (8, round(28 * scale)), cv2.FONT_HERSHEY_SIMPLEX, scale,
+                    colour, thick, cv2.LINE_AA)
+    if prototype is None:
+        return canvas
+    side = np.full((canvas.shape[0], panel, 3), 255, np.uint8)
+    pts = np.asarray(prototype.points, dtype=np.float64)
+    lo, span = pts.min(axis=0), max(float(np.ptp(pts, axis=0).max()), 1e-9)
+    fit = (panel - 20) / span
+
+    def place(q):
+        return (np.asarray(q, dtype=np.float64) - lo) * fit + 10
+
+    cv2.polylines(side, [_fixed(place(pts))], True, (60, 60, 60), 2, cv2.LINE_AA, shift=4)
+    if len(detection.axis_segment) == 2:
+        a, b = _fixed(place(detection.axis_segment))[:, 0]
+        cv2.line(side, tuple(a), tuple(b), (230, 30, 30), 2, cv2.LINE_AA, shift=4)
+    cv2.putText(side, "fold on the prototype", (8, canvas.shape[0] - 12),
+                cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
+    return np.hstack([canvas, side])
 
 
 def _placed_prototype(result):

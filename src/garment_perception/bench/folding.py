@@ -35,8 +35,8 @@ from garment_perception.imaging.io import read_image
 from garment_perception.imaging.segmentation import garment_outline
 from garment_perception.recognition.prototypes import PrototypeSet
 
-__all__ = ["FOLD_TOLERANCE", "fold_trials", "load_fold_garments", "run_ctu_folds",
-           "run_fold_benchmark", "score_axis"]
+__all__ = ["FOLD_TOLERANCE", "fold_prototypes", "fold_trials", "load_fold_garments",
+           "run_ctu_folds", "run_fold_benchmark", "score_axis"]
 
 #: Detection tolerance of the report: (normalised distance, degrees).
 FOLD_TOLERANCE = (0.1, 5.0)
@@ -82,6 +82,17 @@ def load_fold_garments(listing, data) -> list[dict]:
             out.append({"file": row["file"], "type": row["type"], "role": row["role"],
                         "contour": contour.transformed(scale=scale)})
     return out
+
+
+def fold_prototypes(garments: list[dict], *, source: str = "") -> PrototypeSet:
+    """Return the ``prototype`` garments of a listing as a set (the shipped "folding")."""
+    protos = [g for g in garments if g["role"] == "prototype"]
+    if not protos:
+        raise DatasetError("the listing has no garment with role 'prototype'")
+    return PrototypeSet(tuple(g["type"] for g in protos), tuple(g["contour"] for g in protos),
+                        tuple(g["file"] for g in protos),
+                        info={"listing": source, "garment_size_px": GARMENT_SIZE,
+                              "data": "clothing-dataset-small (CC0)"})
 
 
 def fold_trials(contour: Contour, n: int, *, seed: int, twice: bool = False) -> list[dict]:
@@ -206,12 +217,8 @@ def run_fold_benchmark(garments: list[dict], *, mode: str = "same", folds: int =
     if mode not in ("same", "cross", "types", "twice"):
         raise ValueError(f"mode must be same, cross, types or twice, got {mode!r}")
     params = parameters or FoldParameters()
+    everyone = fold_prototypes(garments)
     protos = [g for g in garments if g["role"] == "prototype"]
-    if not protos:
-        raise DatasetError("the listing has no garment with role 'prototype'")
-    everyone = PrototypeSet(tuple(g["type"] for g in protos),
-                            tuple(g["contour"] for g in protos),
-                            tuple(g["file"] for g in protos))
     jobs_list = []
     for i, proto in enumerate(protos):
         folded = proto

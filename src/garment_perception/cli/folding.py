@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import typer
 from rich.table import Table
 
-from garment_perception.cli.main import _one_line_errors, _write_json, bench_app, console
+from garment_perception.cli.main import _one_line_errors, _write_json, app, bench_app, console
 
 MODE_HELP = ("same: each garment is its own prototype (the report's protocol); cross: "
              "another garment of the type is folded; types: all prototypes compete; "
@@ -53,3 +54,80 @@ def bench_folding(
         console.print(f"verification: {100 * r['overall']['verification_share']:.0f}% of the "
                       "time", highlight=False)
     _write_json(json_out, r)
+
+
+@app.command("fold")
+@_one_line_errors
+def fold_command(
+    image: Path = typer.Argument(..., help="Photo (RGB) or silhouette of the folded garment."),
+    mask: Path = typer.Option(None, help="Garment mask (non-zero = garment); wins over "
+                              "segmentation."),
+    depth: Path = typer.Option(None, help="Registered depth image (16-bit mm or float m): "
+                               "tells which part lies on top and plans the unfolding move."),
+    intrinsics: Path = typer.Option(None, help="Camera intrinsics JSON (fx, fy, cx, cy or "
+                                    "K) for the move in 3D."),
+    prototypes: str = typer.Option("folding", help="A prototype set (.npz), or 'folding' "
+                                   "for the shipped unfolded outlines."),
+    same_units: bool = typer.Option(False, "--same-units", help="The prototypes are in "
+                                    "the image's pixels (skips the search over sizes)."),
+    folds: int = typer.Option(1, help="1, or 2 for two folds in a row."),
+    json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+    out: Path = typer.Option(None, help="Write the picture here."),
+):
+    """Find where a flat garment was folded, its type, and how to unfold it."""
+    import json
+
+    from garment_perception.cli.recognition import _prototypes, _read_mask
+    from garment_perception.draw import draw_fold, save_image
+    from garment_perception.folding import (
+        FoldParameters,
+        detect_fold,
+        detect_folds,
+        unfolding_move,
+    )
+    from garment_perception.imaging import read_image
+    from garment_perception.imaging.depth import read_intrinsics
+    from garment_perception.imaging.segmentation import segment_image
+
+    if folds not in (1, 2):
+        raise typer.BadParameter(f"--folds must be 1 or 2, got {folds}")
+    photo = read_image(image)
+    garment = _read_mask(mask) if mask is not None else segment_image(photo)
+    protos = _prototypes(prototypes)
+    params = FoldParameters(area_ratios=() if same_units else (0.55, 0.7, 0.85))
+    if folds == 2:
+        found = detect_folds(garment, protos, parameters=params)
+        result = found.to_dict()
+        detection = None
+    else:
+        detection = detect_fold(garment, protos, parameters=params)
+        result = detection.to_dict()
+    move = None
+    if detection is not None and detection.folded:
+        z = read_image(depth) if depth is not None else None
+        K = read_intrinsics(intrinsics) if intrinsics is not None else None
+        move = unfolding_move(detection, depth=z, mask=garment, K=K)
+        result["unfolding_move"] = move.to_dict()
+    if json_out:
+        print(json.dumps(result, indent=2))
+    else:
+        if not result["folded"]:
+            console.print(f"{result['label']}: no fold found ({result['reason']})",
+                          highlight=False)
+        elif detection is None:
+            axes = "; ".join(f"{a['theta_degrees']:.1f} deg, rho {a['rho']:.1f}"
+                             for a in result["axes"])
+            console.print(f"{result['label']}: {len(result['axes'])} fold(s) on the "
+                          f"prototype: {axes} (cost {result['cost']:.3f})", highlight=False)
+        else:
+            g, p = move.grasp, move.place
+            theta = np.degrees(detection.axis.theta)
+            console.print(f"{detection.label}: folded along {theta:.1f} deg on the prototype"
+                          f" (cost {detection.cost:.3f}); grasp "
+                          f"({g[0]:.0f}, {g[1]:.0f}) -> place ({p[0]:.0f}, {p[1]:.0f}); "
+                          f"flap on top: {move.flap_on_top}", highlight=False)
+    if out is not None and detection is not None:
+        save_image(out, draw_fold(photo if mask is None else garment, detection, move=move,
+                                  prototype=protos.contours[detection.prototype]))
+        if not json_out:
+            console.print(f"wrote {out}")

@@ -21,13 +21,14 @@ prototypes_app = typer.Typer(help="Prototype sets for garment recognition.",
                              no_args_is_help=True)
 app.add_typer(prototypes_app, name="prototypes")
 
-PROTOTYPES_HELP = "A prototype set (.npz), or 'flat' / 'hanging' for the shipped ones."
+PROTOTYPES_HELP = "A prototype set (.npz), or 'flat' / 'hanging' / 'folding' for the shipped ones."
 
 
 def _prototypes(spec: str):
     from garment_perception.recognition import default_prototypes, load_prototypes
 
-    return default_prototypes(spec) if spec in ("flat", "hanging") else load_prototypes(spec)
+    shipped = ("flat", "hanging", "folding")
+    return default_prototypes(spec) if spec in shipped else load_prototypes(spec)
 
 
 def _read_mask(path: Path):

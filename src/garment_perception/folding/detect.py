@@ -114,6 +114,11 @@ class FoldParameters:
     overlap_weight : float, default 0.0
         Weight of ``1 - IoU`` of the predicted and observed regions, after a similarity
         fitted to the IDSC correspondences, added to the verification cost.
+    area_ratios : tuple of float, default ()
+        Empty: the folded outline and the prototypes share units. Otherwise the units are
+        unknown and the folded outline is tried at each of these shares of a prototype's
+        area (a single fold hides between none and half of it), e.g. ``(0.55, 0.7,
+        0.85)``; each share costs one more round of partial matching.
     """
 
     samples: int = 120
@@ -134,6 +139,7 @@ class FoldParameters:
     flaps: str = "smaller"
     mirror: bool = False
     overlap_weight: float = 0.0
+    area_ratios: tuple = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -371,21 +377,28 @@ def _prototype_hypotheses(observed: Contour, prototype: Contour,
     dense = prototype.resample(params.samples * params.phases).points
     proto_pts = np.stack([np.roll(dense, -k, axis=0)[:: params.phases]
                           for k in range(params.phases)])
-    n_obs = max(int(round(observed.perimeter / spacing)), params.min_match_length + 2)
-    obs_pts = observed.resample(n_obs).points
-    max_length = min(n_obs, params.samples) - 1
-    if max_length < params.min_match_length:
-        return []
-    matches = partial_matches(obs_pts, proto_pts, max_cost=params.max_match_cost,
-                              max_step_cost=params.max_step_cost,
-                              min_length=params.min_match_length, max_length=max_length)
-    sides = candidate_sides(obs_pts, tolerance=params.side_tolerance * spacing,
-                            min_points=params.min_side)
     eroded = polygon_region(prototype).buffer(-params.erosion * spacing)
     if eroded.is_empty:
         return []
-    singles = axis_hypotheses(obs_pts, proto_pts, matches, sides, eroded=eroded,
-                              spacing=spacing, max_rms=params.max_rms)
+    # the folded outline as it is (same units), or at each assumed share of the
+    # prototype's area (units unknown); the mapped sides land on the prototype either way
+    scales = [1.0] if not params.area_ratios else [
+        float(np.sqrt(r * prototype.area / observed.area)) for r in params.area_ratios]
+    singles = []
+    for scale in scales:
+        outline = observed if scale == 1.0 else observed.transformed(scale=scale)
+        n_obs = max(int(round(outline.perimeter / spacing)), params.min_match_length + 2)
+        obs_pts = outline.resample(n_obs).points
+        max_length = min(n_obs, params.samples) - 1
+        if max_length < params.min_match_length:
+            continue
+        matches = partial_matches(obs_pts, proto_pts, max_cost=params.max_match_cost,
+                                  max_step_cost=params.max_step_cost,
+                                  min_length=params.min_match_length, max_length=max_length)
+        sides = candidate_sides(obs_pts, tolerance=params.side_tolerance * spacing,
+                                min_points=params.min_side)
+        singles += axis_hypotheses(obs_pts, proto_pts, matches, sides, eroded=eroded,
+                                   spacing=spacing, max_rms=params.max_rms)
     return aggregate_hypotheses(singles, origin=prototype.centroid,
                                 scale=equivalent_major_axis(prototype),
                                 theta_tolerance=params.theta_tolerance,

@@ -153,16 +153,19 @@ def default_prototypes(kind: str = "flat") -> PrototypeSet:
 
     Parameters
     ----------
-    kind : {"flat", "hanging"}
+    kind : {"flat", "hanging", "folding"}
         ``"flat"``: garments lying flat, chosen from the CC0 photos of the clothing
         dataset (train split). ``"hanging"``: garments held at two points after
-        lowest-point regrasps, chosen from the simulated data.
+        lowest-point regrasps, chosen from the simulated data. ``"folding"``: one clean,
+        unfolded outline per type (T-shirt, long sleeves, trousers, shorts, skirt) from
+        the same CC0 photos (validation split, masks reviewed by eye), each scaled to an
+        area of 300^2 px, for :func:`~garment_perception.folding.detect_fold`.
 
     Returns
     -------
     PrototypeSet
     """
-    kinds = ("flat", "hanging")
+    kinds = ("flat", "hanging", "folding")
     if kind not in kinds:
         raise ValueError(f"kind must be one of {kinds}, got {kind!r}")
     return load_prototypes(_DATA / f"{kind}.npz")
