@@ -75,7 +75,7 @@ class FoldParameters:
     max_step_cost : float, default 0.15
         Largest mean angle difference of the row and column each point adds to a
         partial match: a match stops at the first point that does not belong.
-    min_match_length : int, default 10
+    min_match_length : int, default 8
         Fewest samples of a partial match.
     max_rms : float, default 1.5
         Largest RMS residual (in spacings) of a fragment's similarity fit.
@@ -92,7 +92,7 @@ class FoldParameters:
         Merged hypotheses per prototype that reach verification.
     verify_points : int, default 100
         Sample points of the IDSC verification.
-    max_cost : float, default 0.25
+    max_cost : float, default 0.3
         Largest verification cost (IDSC + DP, mean per point) of a verified fold.
     flaps : {"smaller", "both"}, default "smaller"
         Which part of the prototype a hypothesis lays over in verification: the smaller
@@ -114,6 +114,9 @@ class FoldParameters:
     overlap_weight : float, default 0.0
         Weight of ``1 - IoU`` of the predicted and observed regions, after a similarity
         fitted to the IDSC correspondences, added to the verification cost.
+    unfolded_margin : float, default 0.0
+        How much cheaper than the best fold an unfolded prototype must match to make the
+        answer "not folded".
     area_ratios : tuple of float, default ()
         Empty: the folded outline and the prototypes share units. Otherwise the units are
         unknown and the folded outline is tried at each of these shares of a prototype's
@@ -127,7 +130,7 @@ class FoldParameters:
     min_side: int = 4
     max_match_cost: float = 0.12
     max_step_cost: float = 0.15
-    min_match_length: int = 10
+    min_match_length: int = 8
     max_rms: float = 1.5
     erosion: float = 0.5
     theta_tolerance: float = float(np.radians(2.0))
@@ -135,11 +138,12 @@ class FoldParameters:
     min_support: float = 0.02
     max_hypotheses: int = 8
     verify_points: int = 100
-    max_cost: float = 0.25
+    max_cost: float = 0.3
     flaps: str = "smaller"
     mirror: bool = False
     overlap_weight: float = 0.0
     area_ratios: tuple = ()
+    unfolded_margin: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -334,7 +338,9 @@ def detect_fold(shape, prototypes: PrototypeSet, *,
                 candidates.append((FoldCandidate(k, label, h.line, flap, cost,
                                                  h.confidence), folded, m))
     t2 = time.perf_counter()
-    candidates.sort(key=lambda c: c[0].cost)
+    # an unfolded prototype must win by unfolded_margin to say "not folded"
+    candidates.sort(key=lambda c: c[0].cost + (params.unfolded_margin if c[0].axis is None
+                                               else 0.0))
     timings = {"hypotheses": t1 - t0, "verification": t2 - t1}
     best, folded, m = candidates[0]
     n_hyp = sum(len(h) for h in hypotheses.values())
