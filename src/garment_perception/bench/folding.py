@@ -35,8 +35,8 @@ from garment_perception.imaging.io import read_image
 from garment_perception.imaging.segmentation import garment_outline
 from garment_perception.recognition.prototypes import PrototypeSet
 
-__all__ = ["FOLD_TOLERANCE", "fold_prototypes", "fold_trials", "load_fold_garments",
-           "run_ctu_folds", "run_fold_benchmark", "score_axis"]
+__all__ = ["FOLD_TOLERANCE", "draw_fold_sheet", "fold_prototypes", "fold_trials",
+           "load_fold_garments", "run_ctu_folds", "run_fold_benchmark", "score_axis"]
 
 #: Detection tolerance of the report: (normalised distance, degrees).
 FOLD_TOLERANCE = (0.1, 5.0)
@@ -350,3 +350,33 @@ def run_ctu_folds(folder, *, flat: str = "cloA00023.yaml", folded: str = "cloA02
                                 for n, (ln, ends) in truths.items()},
             "errors": errors, "normalised_by": "major axis of the flat pants",
             "flat_major_axis_px": scale}
+
+
+def draw_fold_sheet(garments: list[dict], *, seed: int = 1000, per_type: int = 2,
+                    size: int = 300) -> np.ndarray:
+    """Picture the protocol: for each type, a few folds and what was found (the report's fig. 17).
+
+    Returns an RGB array: one row per type; each cell is the folded outline drawn as a
+    mask with the detection (:func:`~garment_perception.draw.draw_fold`) and the prototype
+    with the axis found on it.
+    """
+    import cv2
+
+    from garment_perception.draw import draw_fold
+
+    rows = []
+    for i, g in enumerate(x for x in garments if x["role"] == "prototype"):
+        ps = PrototypeSet((g["type"],), (g["contour"],), (g["file"],))
+        cells = []
+        for trial in fold_trials(g["contour"], per_type, seed=seed + i):
+            pts = trial["outline"].points
+            lo = pts.min(axis=0) - 20
+            shape = tuple(int(v) for v in (pts.max(axis=0) - lo + 20)[::-1])
+            found = detect_fold(Contour(pts - lo), ps)
+            mask = np.zeros(shape, np.uint8)
+            cv2.fillPoly(mask, [np.round(pts - lo).astype(np.int32)], 1)
+            cell = draw_fold(mask.astype(bool), found, prototype=g["contour"],
+                             panel=shape[0])
+            cells.append(cv2.resize(cell, (2 * size, size), interpolation=cv2.INTER_AREA))
+        rows.append(np.hstack(cells))
+    return np.vstack(rows)

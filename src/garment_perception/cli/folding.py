@@ -26,6 +26,7 @@ def bench_folding(
     seed: int = typer.Option(1000, help="Seed of the folds (garment i uses seed + i)."),
     jobs: int = typer.Option(None, help="Worker processes (default: all cores)."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
+    sheet: Path = typer.Option(None, help="Draw two folds per type and what was found."),
 ):
     """Fold real garment outlines virtually and detect the folds: the report's table."""
     from garment_perception.bench._parallel import default_jobs
@@ -54,6 +55,12 @@ def bench_folding(
         console.print(f"verification: {100 * r['overall']['verification_share']:.0f}% of the "
                       "time", highlight=False)
     _write_json(json_out, r)
+    if sheet is not None:
+        from garment_perception.bench.folding import draw_fold_sheet
+        from garment_perception.draw import save_image
+
+        save_image(sheet, draw_fold_sheet(listed, seed=seed))
+        console.print(f"wrote {sheet}")
 
 
 @app.command("fold")
