@@ -352,6 +352,16 @@ def run_ctu_folds(folder, *, flat: str = "cloA00023.yaml", folded: str = "cloA02
             "flat_major_axis_px": scale}
 
 
+def outline_mask(contour: Contour, *, margin: int = 20) -> tuple[np.ndarray, Contour]:
+    """Fill an outline into a mask just large enough, and the outline moved to match it."""
+    import cv2
+
+    pts = contour.points - contour.points.min(axis=0) + margin
+    mask = np.zeros(tuple(int(v) + margin for v in pts.max(axis=0)[::-1]), np.uint8)
+    cv2.fillPoly(mask, [np.round(pts).astype(np.int32)], 1)
+    return mask.astype(bool), Contour(pts)
+
+
 def draw_fold_sheet(garments: list[dict], *, seed: int = 1000, per_type: int = 2,
                     size: int = 300) -> np.ndarray:
     """Picture the protocol: for each type, a few folds and what was found (the report's fig. 17).
@@ -369,14 +379,9 @@ def draw_fold_sheet(garments: list[dict], *, seed: int = 1000, per_type: int = 2
         ps = PrototypeSet((g["type"],), (g["contour"],), (g["file"],))
         cells = []
         for trial in fold_trials(g["contour"], per_type, seed=seed + i):
-            pts = trial["outline"].points
-            lo = pts.min(axis=0) - 20
-            shape = tuple(int(v) for v in (pts.max(axis=0) - lo + 20)[::-1])
-            found = detect_fold(Contour(pts - lo), ps)
-            mask = np.zeros(shape, np.uint8)
-            cv2.fillPoly(mask, [np.round(pts - lo).astype(np.int32)], 1)
-            cell = draw_fold(mask.astype(bool), found, prototype=g["contour"],
-                             panel=shape[0])
+            mask, outline = outline_mask(trial["outline"])
+            found = detect_fold(outline, ps)
+            cell = draw_fold(mask, found, prototype=g["contour"], panel=mask.shape[0])
             cells.append(cv2.resize(cell, (2 * size, size), interpolation=cv2.INTER_AREA))
         rows.append(np.hstack(cells))
     return np.vstack(rows)

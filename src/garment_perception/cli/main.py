@@ -216,7 +216,9 @@ def demo(
     out: Path = typer.Option(Path("demo-output"), help="Folder for the demo's files."),
     jobs: int = typer.Option(None, help="Worker processes (default: all cores)."),
 ):
-    """Generate garment silhouettes; match, retrieve, classify them; run the live loop."""
+    """Generate garment silhouettes; match, retrieve, classify them; run the live loop;
+    fold a shipped garment outline virtually and find the fold again.
+    """
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.bench.retrieval import run_retrieval
     from garment_perception.datasets.synthetic import write_synthetic_dataset
@@ -248,6 +250,7 @@ def demo(
     console.print(table)
     console.print(f"picture of the correspondences: {picture}")
     _demo_recognition(data, out)
+    _demo_folding(out)
 
 
 def _demo_recognition(data, out: Path) -> None:
@@ -361,6 +364,31 @@ def simulate_dataset_command(
         err_console.print(f"failed sample {f['index']}: {escape(f['error'])}", highlight=False)
     if not summary.rows:
         raise typer.Exit(1)
+
+
+def _demo_folding(out: Path) -> None:
+    """Fold each shipped unfolded outline along a seeded random line; detect the folds."""
+    from garment_perception.bench.folding import fold_trials, outline_mask, score_axis
+    from garment_perception.draw import draw_fold, save_image
+    from garment_perception.folding import detect_fold, equivalent_major_axis
+    from garment_perception.recognition import default_prototypes
+
+    protos = default_prototypes("folding")
+    found_right = 0
+    for i, (label, garment) in enumerate(zip(protos.labels, protos.contours, strict=True)):
+        trial = fold_trials(garment, 1, seed=i)[0]
+        found = detect_fold(trial["outline"], protos)
+        d_rho, d_theta = score_axis(found.axis, trial["lines"][0], origin=garment.centroid,
+                                    scale=equivalent_major_axis(garment))
+        found_right += found.label == label and d_rho <= 0.1 and d_theta <= 5.0
+        if i == 0:
+            mask, outline = outline_mask(trial["outline"])
+            found = detect_fold(outline, protos)
+            save_image(out / "fold.png", draw_fold(mask, found,
+                                                   prototype=protos.contours[found.prototype]))
+    console.print(f"folding: {len(protos)} shipped garment outlines folded virtually, all "
+                  f"five types competing: type and axis found for {found_right} of "
+                  f"{len(protos)}; picture {out / 'fold.png'}", highlight=False)
 
 
 # the recognition, folding and live commands register themselves on `app` and `bench_app`
