@@ -216,9 +216,7 @@ def demo(
     out: Path = typer.Option(Path("demo-output"), help="Folder for the demo's files."),
     jobs: int = typer.Option(None, help="Worker processes (default: all cores)."),
 ):
-    """Generate garment silhouettes; match, retrieve, classify them; run the live loop;
-    fold a shipped garment outline virtually and find the fold again.
-    """
+    """Generate silhouettes; match, retrieve, classify; run the live loop; find folds."""
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.bench.retrieval import run_retrieval
     from garment_perception.datasets.synthetic import write_synthetic_dataset
