@@ -138,3 +138,22 @@ def fold_command(
                                   prototype=protos.contours[detection.prototype]))
         if not json_out:
             console.print(f"wrote {out}")
+
+
+@bench_app.command("folding-ctu")
+@_one_line_errors
+def bench_folding_ctu(
+    data: Path = typer.Option(..., "--data", help="The CTU CloPeMa examples folder."),
+    json_out: Path = typer.Option(None, "--json", help="Write the result here."),
+):
+    """Detect the folds of the CTU folded pants against their flat view; score each fold."""
+    from garment_perception.bench.folding import run_ctu_folds
+
+    r = run_ctu_folds(data)
+    found = r["result"]
+    console.print(f"{found['label']}: {len(found['axes'])} fold(s) found, cost "
+                  f"{found['cost']:.3f} ({found['reason'] or 'verified'})", highlight=False)
+    for name, e in r["errors"].items():
+        console.print(f"{name}: d-rho {e['d_rho']:.3f}, d-theta {e['d_theta_degrees']:.1f} deg"
+                      f" -> {'found' if e['detected'] else 'missed'}", highlight=False)
+    _write_json(json_out, r)
