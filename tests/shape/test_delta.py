@@ -65,3 +65,16 @@ def test_partial_matches_rejects_bad_shapes():
     d = delta_descriptor(np.random.default_rng(0).normal(size=(10, 2)))
     with pytest.raises(ValueError, match="min_length"):
         longest_matches(d, d, min_length=12)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_suppression_kernel_matches_the_plain_definition(seed):
+    from garment_perception.shape.delta import _suppress, _suppress_reference
+
+    rng = np.random.default_rng(seed)
+    k, n, m = 80, 40, 35
+    qa, b = rng.integers(0, n, k), rng.integers(0, m, k)
+    r, rev = rng.integers(3, 15, k), rng.random(k) < 0.5
+    fast = _suppress(qa, b, r, rev, n, m, 0.5, 30)
+    slow = _suppress_reference(qa, b, r, rev, n, m, 0.5, 30)
+    assert np.array_equal(fast, slow) and 0 < len(fast) <= 30

@@ -7,7 +7,7 @@ Private: inputs are contiguous float64 descriptor matrices already checked by
 import numpy as np
 from numba import njit
 
-__all__ = ["longest_matches_kernel"]
+__all__ = ["longest_matches_kernel", "suppress_kernel"]
 
 
 @njit(cache=True, fastmath=True)
@@ -72,3 +72,46 @@ def longest_matches_kernel(dq, dp, max_cost, max_step_cost, min_length, max_leng
                     break
                 best_len[a, b] = r
                 best_cost[a, b] = cost
+
+
+@njit(cache=True)
+def suppress_kernel(qa, b, r, rev, n, m, overlap, limit, keep):
+    """Greedy suppression of repeated fragments; see ``delta._suppress``.
+
+    Fragments come best first; fragment ``i`` is dropped when a kept one of the same
+    orientation holds more than ``overlap * r[i]`` of its query points and of its
+    prototype points. Marks ``keep[i]``; returns how many were kept. O(k M L) for ``k``
+    fragments, ``M = limit`` kept and fragments of ``L`` points.
+    """
+    on_query = np.zeros((limit, n), np.bool_)
+    on_proto = np.zeros((limit, m), np.bool_)
+    orient = np.zeros(limit, np.bool_)
+    kept = 0
+    for i in range(len(r)):
+        if kept >= limit:
+            break
+        duplicate = False
+        for j in range(kept):
+            if orient[j] != rev[i]:
+                continue
+            shared_q = 0
+            shared_p = 0
+            for t in range(r[i]):
+                q = (qa[i] - t) % n if rev[i] else (qa[i] + t) % n
+                if on_query[j, q]:
+                    shared_q += 1
+                if on_proto[j, (b[i] + t) % m]:
+                    shared_p += 1
+            if shared_q > overlap * r[i] and shared_p > overlap * r[i]:
+                duplicate = True
+                break
+        if duplicate:
+            continue
+        for t in range(r[i]):
+            q = (qa[i] - t) % n if rev[i] else (qa[i] + t) % n
+            on_query[kept, q] = True
+            on_proto[kept, (b[i] + t) % m] = True
+        orient[kept] = rev[i]
+        keep[i] = True
+        kept += 1
+    return kept

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from garment_perception.shape._delta_nb import longest_matches_kernel
+from garment_perception.shape._delta_nb import longest_matches_kernel, suppress_kernel
 
 __all__ = ["PartialMatches", "delta_descriptor", "longest_matches", "partial_matches"]
 
@@ -272,26 +272,28 @@ def _suppress(qa, b, r, rev, n, m, overlap, limit) -> np.ndarray:
     Fragment ``i`` repeats a kept ``j`` of the same orientation when more than ``overlap``
     of its points lie in ``j``'s stretch of the query and of the prototype; O(k limit L).
     """
+    keep = np.zeros(len(r), bool)
+    suppress_kernel(np.ascontiguousarray(qa, np.int64), np.ascontiguousarray(b, np.int64),
+                    np.ascontiguousarray(r, np.int64), np.ascontiguousarray(rev, np.bool_),
+                    int(n), int(m), float(overlap), int(limit), keep)
+    return np.nonzero(keep)[0]
+
+
+def _suppress_reference(qa, b, r, rev, n, m, overlap, limit) -> np.ndarray:
+    """Plain NumPy definition of :func:`_suppress` (for tests)."""
     kept: list[int] = []
-    on_query = np.zeros((limit, n), bool)
-    on_proto = np.zeros((limit, m), bool)
-    orient = np.zeros(limit, bool)
     for i in range(len(r)):
         if len(kept) >= limit:
             break
         t = np.arange(r[i])
-        qi = (qa[i] - t) % n if rev[i] else (qa[i] + t) % n
-        pi = (b[i] + t) % m
-        k = len(kept)
-        if k:
-            same = ((on_query[:k, qi].sum(axis=1) > overlap * r[i])
-                    & (on_proto[:k, pi].sum(axis=1) > overlap * r[i])
-                    & (orient[:k] == rev[i]))
-            if same.any():
-                continue
-        on_query[k, qi] = True
-        on_proto[k, pi] = True
-        orient[k] = rev[i]
+        qi = set(((qa[i] - t) % n if rev[i] else (qa[i] + t) % n).tolist())
+        pi = set(((b[i] + t) % m).tolist())
+        if any(rev[j] == rev[i]
+               and len(qi & set(((qa[j] - np.arange(r[j])) % n if rev[j]
+                                 else (qa[j] + np.arange(r[j])) % n).tolist())) > overlap * r[i]
+               and len(pi & set(((b[j] + np.arange(r[j])) % m).tolist())) > overlap * r[i]
+               for j in kept):
+            continue
         kept.append(i)
     return np.array(kept, dtype=np.int64)
 
