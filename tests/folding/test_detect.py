@@ -5,13 +5,8 @@ import pytest
 
 from garment_perception.bench.folding import fold_trials, score_axis
 from garment_perception.errors import DegenerateContourError, EmptyMaskError
-from garment_perception.folding import (
-    FoldParameters,
-    detect_fold,
-    detect_folds,
-    equivalent_major_axis,
-)
-from garment_perception.geometry import Contour, Line, fold_polygon
+from garment_perception.folding import FoldParameters, detect_fold, detect_folds
+from garment_perception.geometry import Contour, Line, equivalent_major_axis, fold_polygon
 from garment_perception.recognition.prototypes import PrototypeSet
 
 from tests.shapes import SHIRT, TROUSERS

@@ -21,12 +21,14 @@ import numpy as np
 
 from garment_perception.bench._parallel import parallel_map
 from garment_perception.errors import DatasetError, GarmentPerceptionError
-from garment_perception.folding.detect import FoldParameters, detect_fold, equivalent_major_axis
+from garment_perception.folding.detect import detect_fold
+from garment_perception.folding.parameters import FoldParameters
 from garment_perception.folding.sequential import detect_folds
 from garment_perception.geometry import (
     Contour,
     Line,
     apply_transform,
+    equivalent_major_axis,
     fold_polygon,
     line_difference,
 )

@@ -368,7 +368,8 @@ def _demo_folding(out: Path) -> None:
     """Fold each shipped unfolded outline along a seeded random line; detect the folds."""
     from garment_perception.bench.folding import fold_trials, outline_mask, score_axis
     from garment_perception.draw import draw_fold, save_image
-    from garment_perception.folding import detect_fold, equivalent_major_axis
+    from garment_perception.folding import detect_fold
+    from garment_perception.geometry import equivalent_major_axis
     from garment_perception.recognition import default_prototypes
 
     protos = default_prototypes("folding")

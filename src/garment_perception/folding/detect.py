@@ -17,7 +17,6 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 import shapely
 
@@ -28,12 +27,14 @@ from garment_perception.folding.hypotheses import (
     axis_hypotheses,
     candidate_sides,
 )
+from garment_perception.folding.parameters import FoldParameters
 from garment_perception.geometry import (
     AXIS,
     Contour,
     FoldedPolygon,
     Line,
     apply_transform,
+    equivalent_major_axis,
     fit_similarity,
     fold_polygon,
     polygon_region,
@@ -43,107 +44,10 @@ from garment_perception.recognition.prototypes import PrototypeSet
 from garment_perception.shape.delta import partial_matches
 from garment_perception.shape.matching import describe, match
 
-__all__ = ["FoldCandidate", "FoldDetection", "FoldParameters", "detect_fold",
-           "equivalent_major_axis"]
+__all__ = ["FoldCandidate", "FoldDetection", "detect_fold"]
 
 #: The flap choices each ``FoldParameters.flaps`` value verifies.
 _FLAPS = {"smaller": ("smaller",), "both": ("positive", "negative")}
-
-
-@dataclass(frozen=True)
-class FoldParameters:
-    """Every threshold of :func:`detect_fold`, with the defaults it uses.
-
-    The defaults were chosen on the project's synthetic garment outlines
-    (:mod:`garment_perception.datasets.synthetic`), not on the benchmark's photos.
-
-    Attributes
-    ----------
-    samples : int, default 120
-        Sample points of a prototype (the report: "roughly 120"); the folded outline is
-        sampled at the same spacing.
-    side_tolerance : float, default 0.6
-        Douglas-Peucker tolerance, in spacings, of the polygon whose sides are the
-        candidate axes.
-    phases : int, default 2
-        Samplings of each prototype, shifted by ``1 / phases`` of the spacing, that
-        partial matching tries (see :func:`~garment_perception.shape.partial_matches`).
-    min_side : int, default 4
-        Fewest samples of a candidate side.
-    max_match_cost : float, default 0.12
-        Largest mean angle difference (radians) of a partial match.
-    max_step_cost : float, default 0.15
-        Largest mean angle difference of the row and column each point adds to a
-        partial match: a match stops at the first point that does not belong.
-    min_match_length : int, default 8
-        Fewest samples of a partial match.
-    max_rms : float, default 1.5
-        Largest RMS residual (in spacings) of a fragment's similarity fit.
-    erosion : float, default 0.5
-        How far (in spacings) the prototype is shrunk before mapped sides are tested
-        against it.
-    theta_tolerance : float, default 2 degrees
-        Hypotheses closer in angle than this (and in rho, below) are merged.
-    rho_tolerance : float, default 0.015
-        ... and in distance, relative to the prototype's major axis.
-    min_support : float, default 0.02
-        Smallest summed confidence of a merged hypothesis.
-    max_hypotheses : int, default 8
-        Merged hypotheses per prototype that reach verification.
-    verify_points : int, default 100
-        Sample points of the IDSC verification.
-    max_cost : float, default 0.3
-        Largest verification cost (IDSC + DP, mean per point) of a verified fold.
-    flaps : {"smaller", "both"}, default "smaller"
-        Which part of the prototype a hypothesis lays over in verification: the smaller
-        one, or each in turn.
-    mirror : bool, default False
-        Let verification match the mirror image.
-
-    Notes
-    -----
-    An outline alone cannot tell a garment folded one way from its mirror image folded
-    the other way: folding the larger part over gives the mirror image (across the axis)
-    of folding the smaller part, and a garment lying face down is the mirror image of one
-    lying face up. For a left-right symmetric garment the two explanations have the same
-    outline up to a rotation, with the fold on opposite sides of the prototype. The
-    defaults assume the garment lies as its prototype does (face up) with the smaller part
-    laid over, which makes the answer unique; ``flaps="both", mirror=True`` drops the
-    assumptions and reports the ambiguity as near-equal alternatives. Depth tells which
-    part is on top (:func:`~garment_perception.folding.unfolding_move`).
-    overlap_weight : float, default 0.0
-        Weight of ``1 - IoU`` of the predicted and observed regions, after a similarity
-        fitted to the IDSC correspondences, added to the verification cost.
-    unfolded_margin : float, default 0.0
-        How much cheaper than the best fold an unfolded prototype must match to make the
-        answer "not folded".
-    area_ratios : tuple of float, default ()
-        Empty: the folded outline and the prototypes share units. Otherwise the units are
-        unknown and the folded outline is tried at each of these shares of a prototype's
-        area (a single fold hides between none and half of it), e.g. ``(0.55, 0.7,
-        0.85)``; each share costs one more round of partial matching.
-    """
-
-    samples: int = 120
-    side_tolerance: float = 0.6
-    phases: int = 2
-    min_side: int = 4
-    max_match_cost: float = 0.12
-    max_step_cost: float = 0.15
-    min_match_length: int = 8
-    max_rms: float = 1.5
-    erosion: float = 0.5
-    theta_tolerance: float = float(np.radians(2.0))
-    rho_tolerance: float = 0.015
-    min_support: float = 0.02
-    max_hypotheses: int = 8
-    verify_points: int = 100
-    max_cost: float = 0.3
-    flaps: str = "smaller"
-    mirror: bool = False
-    overlap_weight: float = 0.0
-    area_ratios: tuple = ()
-    unfolded_margin: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -358,22 +262,6 @@ def detect_fold(shape, prototypes: PrototypeSet, *,
                                 prototypes.contours[best.prototype])
     return _folded_result(best, folded, m, contour, candidates, reason, timings,
                           prototypes.contours[best.prototype], is_folded)
-
-
-def equivalent_major_axis(contour: Contour) -> float:
-    """Major axis length of the ellipse with the region's second moments (pixels).
-
-    The report normalises fold-axis distances by it. Returns ``4 sqrt(lambda_max)`` of the
-    region's covariance.
-
-    Examples
-    --------
-    >>> round(equivalent_major_axis(Contour([[0, 0], [0, 10], [40, 10], [40, 0]])), 3)
-    46.188
-    """
-    m = cv2.moments(contour.points.astype(np.float32).reshape(-1, 1, 2))  # exact (Green)
-    cov = np.array([[m["mu20"], m["mu11"]], [m["mu11"], m["mu02"]]]) / m["m00"]
-    return float(4.0 * np.sqrt(np.linalg.eigvalsh(cov).max()))
 
 
 def _prototype_hypotheses(observed: Contour, prototype: Contour,

@@ -19,12 +19,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from garment_perception.errors import DegenerateContourError
-from garment_perception.folding.detect import (
-    FoldParameters,
-    _prototype_hypotheses,
-    _verify,
-    detect_fold,
-)
+from garment_perception.folding.detect import _prototype_hypotheses, _verify, detect_fold
+from garment_perception.folding.parameters import FoldParameters
 from garment_perception.geometry import Contour, Line, fit_similarity, fold_polygon, polygon_region
 from garment_perception.imaging.segmentation import garment_outline
 from garment_perception.recognition.prototypes import PrototypeSet

@@ -2,6 +2,7 @@
 
 from garment_perception.geometry.contour import (
     Contour,
+    equivalent_major_axis,
     polygon_region,
     resample_closed,
     signed_area,
@@ -26,6 +27,7 @@ __all__ = [
     "FoldedPolygon",
     "Line",
     "apply_transform",
+    "equivalent_major_axis",
     "fit_similarity",
     "fold_polygon",
     "label_outline",

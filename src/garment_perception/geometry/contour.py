@@ -14,7 +14,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from garment_perception.errors import DegenerateContourError
 
-__all__ = ["Contour", "polygon_region", "signed_area"]
+__all__ = ["Contour", "equivalent_major_axis", "polygon_region", "signed_area"]
 
 #: Fewest distinct points a contour may have.
 MIN_POINTS = 3
@@ -288,6 +288,28 @@ def signed_area(points) -> float:
         return 0.0
     q = np.roll(p, -1, axis=0)
     return float((p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]).sum() / 2.0)
+
+
+def equivalent_major_axis(contour) -> float:
+    """Major axis length of the ellipse with the region's second moments (pixels).
+
+    The report normalises fold-axis distances by it. Returns ``4 sqrt(lambda_max)`` of the
+    region's covariance.
+
+    Parameters
+    ----------
+    contour : Contour or array_like of shape (N, 2)
+        The region's outline ``(x, y)``.
+
+    Examples
+    --------
+    >>> round(equivalent_major_axis(Contour([[0, 0], [0, 10], [40, 10], [40, 0]])), 3)
+    46.188
+    """
+    pts = contour.points if isinstance(contour, Contour) else np.asarray(contour, float)
+    m = cv2.moments(pts.astype(np.float32).reshape(-1, 1, 2))  # exact (Green)
+    cov = np.array([[m["mu20"], m["mu11"]], [m["mu11"], m["mu02"]]]) / m["m00"]
+    return float(4.0 * np.sqrt(np.linalg.eigvalsh(cov).max()))
 
 
 def polygon_region(points) -> shapely.Geometry:
