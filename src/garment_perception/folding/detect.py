@@ -3,10 +3,10 @@
 :func:`detect_fold` is the report's section 5 end to end: candidate sides of the folded
 outline, partial matches (delta descriptor) against each unfolded prototype, axis
 hypotheses aggregated in ``(theta, rho)``, and verification: each surviving axis folds the
-prototype virtually (both ways: either part may be the one laid over), the folded prototype
-is matched to the observed outline by IDSC, and the cheapest wins. The unfolded prototype
-itself competes too, so an outline that is better explained unfolded is reported as not
-folded.
+prototype virtually (the smaller part laid over, or each part in turn), the folded
+prototype is matched to the observed outline by IDSC, and the cheapest wins. The unfolded
+prototype itself competes too, so an outline that is better explained unfolded is
+reported as not folded.
 
 Points are ``(x, y)`` in pixels, origin top-left, y down; axes ``(theta, rho)`` with
 ``x cos(theta) + y sin(theta) = rho``.
@@ -120,7 +120,8 @@ class FoldDetection:
     contour : Contour
         The observed outline.
     alternatives : tuple of FoldCandidate
-        Every verified candidate, cheapest first (the best is the first).
+        Every candidate verified, unfolded prototypes included (``axis`` None), in the
+        order they were ranked (the best is the first).
     reason : str
         Why no fold was reported, or ``""``.
     timings : dict of str to float
@@ -257,7 +258,6 @@ def detect_fold(shape, prototypes: PrototypeSet, *,
         reason = f"the best fold costs {best.cost:.3f}, above max_cost = {params.max_cost}"
     is_folded = not reason
     if best.axis is None:
-        # report the best folded candidate's geometry only when it is the answer
         return _unfolded_result(best, m, contour, candidates, reason, timings,
                                 prototypes.contours[best.prototype])
     return _folded_result(best, folded, m, contour, candidates, reason, timings,
@@ -292,7 +292,9 @@ def _prototype_hypotheses(observed: Contour, prototype: Contour,
         sides = candidate_sides(obs_pts, tolerance=params.side_tolerance * spacing,
                                 min_points=params.min_side)
         singles += axis_hypotheses(obs_pts, proto_pts, matches, sides, eroded=eroded,
-                                   spacing=spacing, max_rms=params.max_rms)
+                                   spacing=spacing, max_rms=params.max_rms,
+                                   side_margin=params.side_margin, min_fit=params.min_fit,
+                                   min_bend=params.min_bend)
     return aggregate_hypotheses(singles, origin=prototype.centroid,
                                 scale=equivalent_major_axis(prototype),
                                 theta_tolerance=params.theta_tolerance,

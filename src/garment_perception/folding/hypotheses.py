@@ -96,7 +96,7 @@ def axis_hypotheses(observed, prototype, matches: PartialMatches, sides, *,
                     eroded, spacing: float, max_rms: float = 1.5,
                     side_margin: int = 3, min_fit: int = 8,
                     min_bend: float = 0.25) -> list[AxisHypothesis]:
-    """One hypothesis per (candidate side, fragment not on that side), mapped to the prototype.
+    """Map each candidate side onto the prototype with each fragment: one hypothesis each.
 
     Parameters
     ----------
@@ -119,15 +119,15 @@ def axis_hypotheses(observed, prototype, matches: PartialMatches, sides, *,
         Samples at each end of a side that a fragment may share with it: where the fold
         line meets the rest of the outline the corner is rounded by the sampling, and a
         fragment of the rest often starts a point or two on the fold line.
-    min_bend : float, default 0.25
-        A fragment whose points stay within this RMS distance (in spacings) of a straight
-        line is skipped: a straight piece matches every straight piece of the prototype
-        (and slides along it), so it proposes axes everywhere and fixes none.
     min_fit : int, default 8
         A fragment that runs onto a side places it with its other points only (the report
         matches "the open contour formed by the remaining sides"), if at least this many
         are left. A fold line that continues a straight edge of the garment makes one
         side out of that edge and the fold, and the edge's part of the side matches.
+    min_bend : float, default 0.25
+        A fragment whose points stay within this RMS distance (in spacings) of a straight
+        line is skipped: a straight piece matches every straight piece of the prototype
+        (and slides along it), so it proposes axes everywhere and fixes none.
 
     Returns
     -------

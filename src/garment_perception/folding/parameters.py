@@ -38,6 +38,13 @@ class FoldParameters:
         Fewest samples of a partial match.
     max_rms : float, default 1.5
         Largest RMS residual (in spacings) of a fragment's similarity fit.
+    side_margin : int, default 3
+        Samples at each end of a side a fragment may share with it
+        (:func:`~garment_perception.folding.axis_hypotheses`).
+    min_fit : int, default 8
+        Fewest points of a fragment left to place a side it runs onto.
+    min_bend : float, default 0.25
+        Fragments straighter than this RMS distance from a line (in spacings) are skipped.
     erosion : float, default 0.5
         How far (in spacings) the prototype is shrunk before mapped sides are tested
         against it.
@@ -91,6 +98,9 @@ class FoldParameters:
     max_step_cost: float = 0.15
     min_match_length: int = 8
     max_rms: float = 1.5
+    side_margin: int = 3
+    min_fit: int = 8
+    min_bend: float = 0.25
     erosion: float = 0.5
     theta_tolerance: float = float(np.radians(2.0))
     rho_tolerance: float = 0.015
