@@ -113,6 +113,13 @@ def fold_polygon(points, line: Line, *, flap: str = "smaller") -> FoldedPolygon:
                          f"got {flap!r}")
     contour = points if isinstance(points, Contour) else Contour(points)
     poly = polygon_region(contour)
+    try:
+        return _fold(poly, line, flap)
+    except shapely.errors.GEOSException as exc:  # near-degenerate overlays (GEOS rounding)
+        raise DegenerateContourError(f"the fold could not be computed ({exc})") from None
+
+
+def _fold(poly, line: Line, flap: str) -> FoldedPolygon:
     positive, negative = (shapely.intersection(poly, _half_plane(line, poly, s))
                           for s in (1.0, -1.0))
     if min(positive.area, negative.area) <= _SLIVER * poly.area:
