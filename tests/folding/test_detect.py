@@ -5,8 +5,9 @@ import pytest
 
 from garment_perception.bench.folding import fold_trials, score_axis
 from garment_perception.errors import DegenerateContourError, EmptyMaskError
-from garment_perception.folding import FoldParameters, detect_fold, detect_folds
+from garment_perception.folding import detect_fold, detect_folds
 from garment_perception.geometry import Contour, Line, equivalent_major_axis, fold_polygon
+from garment_perception.recognition import default_prototypes
 from garment_perception.recognition.prototypes import PrototypeSet
 
 from tests.shapes import SHIRT, TROUSERS
@@ -52,10 +53,13 @@ def test_unfolded_garment_is_reported_as_not_folded():
     assert "unfolded" in found.reason or "no fold" in found.reason
 
 
-def test_shape_of_no_known_type_is_not_a_fold():
+@pytest.mark.parametrize("name", ["star", "bar"])
+def test_shape_of_no_known_type_is_not_a_fold(name):
     t = np.linspace(0, 2 * np.pi, 80, endpoint=False)
-    disc = Contour(np.column_stack([100 * np.cos(t), 100 * np.sin(t)]))
-    found = detect_fold(disc, BOTH, parameters=FoldParameters(max_cost=0.1))
+    radius = 100 + 40 * np.cos(5 * t)
+    shape = {"star": np.column_stack([radius * np.cos(t), radius * np.sin(t)]),
+             "bar": np.array([[0, 0], [0, 10], [400, 10], [400, 0]], float)}[name]
+    found = detect_fold(Contour(shape), default_prototypes("folding"))
     assert not found.folded and found.reason
 
 
