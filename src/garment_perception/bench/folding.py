@@ -199,11 +199,13 @@ def run_fold_benchmark(garments: list[dict], *, mode: str = "same", folds: int =
     ----------
     garments : list of dict
         From :func:`load_fold_garments`.
-    mode : {"same", "cross", "types", "twice"}
+    mode : {"same", "cross", "cross-many", "types", "twice"}
         ``same``: the garment is its own and only prototype (the report's protocol);
         ``cross``: the ``second`` garment of the type is folded, the ``prototype`` one
-        detects; ``types``: all prototypes compete (type discrimination); ``twice``: two
-        folds in a row, the garment its own prototype, both axes must be found.
+        detects; ``cross-many``: the same, with every other listed garment of the type
+        (``prototype`` and ``third``) as prototypes; ``types``: all prototypes compete
+        (type discrimination); ``twice``: two folds in a row, the garment its own
+        prototype, both axes must be found.
     folds, seed
         Folds per garment and the seed they are drawn from (garment ``i`` uses
         ``seed + i``).
@@ -216,21 +218,27 @@ def run_fold_benchmark(garments: list[dict], *, mode: str = "same", folds: int =
     dict
         ``records`` (one per fold), ``per_type`` and ``overall`` summaries, JSON-ready.
     """
-    if mode not in ("same", "cross", "types", "twice"):
-        raise ValueError(f"mode must be same, cross, types or twice, got {mode!r}")
+    if mode not in ("same", "cross", "cross-many", "types", "twice"):
+        raise ValueError(f"mode must be same, cross, cross-many, types or twice, got {mode!r}")
     params = parameters or FoldParameters()
     everyone = fold_prototypes(garments)
     protos = [g for g in garments if g["role"] == "prototype"]
     jobs_list = []
     for i, proto in enumerate(protos):
         folded = proto
-        if mode == "cross":
+        if mode.startswith("cross"):
             folded = next((g for g in garments
                            if g["role"] == "second" and g["type"] == proto["type"]), None)
             if folded is None:
                 raise DatasetError(f"no second garment of type {proto['type']!r}")
         if mode == "types":
             prototypes, truth_index = everyone, i
+        elif mode == "cross-many":
+            others = [g for g in garments if g["type"] == proto["type"] and g is not folded]
+            prototypes = PrototypeSet(tuple(g["type"] for g in others),
+                                      tuple(g["contour"] for g in others),
+                                      tuple(g["file"] for g in others))
+            truth_index = None
         else:
             prototypes = PrototypeSet((proto["type"],), (proto["contour"],), (proto["file"],))
             truth_index = 0 if mode != "cross" else None
@@ -259,7 +267,8 @@ def _mismatch(record: dict, mode: str) -> bool:
         return False
     if record.get("label") != record["type"]:
         return True
-    d_rho, d_theta = ((record["image_d_rho"], record["image_d_theta"]) if mode == "cross"
+    d_rho, d_theta = ((record["image_d_rho"], record["image_d_theta"])
+                      if mode.startswith("cross")
                       else (record["d_rho"], record["d_theta"]))
     return d_rho > 2 * FOLD_TOLERANCE[0] or d_theta > 2 * FOLD_TOLERANCE[1]
 
@@ -288,7 +297,7 @@ def _summary(records, mode) -> dict:
                                          for r in records])
                                  / max(np.sum([r.get("seconds", 0.0) for r in records]),
                                        1e-12)))
-    if hits and mode != "cross":
+    if hits and not mode.startswith("cross"):
         # the report's table: mean and std over the detected folds (its outliers dropped)
         dr = np.array([r["d_rho"] for r in hits])
         dt = np.array([r["d_theta"] for r in hits])

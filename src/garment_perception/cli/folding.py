@@ -11,8 +11,9 @@ from rich.table import Table
 from garment_perception.cli.main import _one_line_errors, _write_json, app, bench_app, console
 
 MODE_HELP = ("same: each garment is its own prototype (the report's protocol); cross: "
-             "another garment of the type is folded; types: all prototypes compete; "
-             "twice: two folds in a row.")
+             "another garment of the type is folded; cross-many: the same against every "
+             "other listed garment of the type; types: all prototypes compete; twice: two "
+             "folds in a row.")
 
 
 @bench_app.command("folding")
