@@ -3,6 +3,7 @@ import pytest
 from garment_perception.bench.folding import run_fold_benchmark
 from garment_perception.errors import DatasetError
 from garment_perception.geometry import Contour
+
 from tests.shapes import SHIRT, TROUSERS
 
 
