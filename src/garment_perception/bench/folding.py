@@ -353,9 +353,7 @@ def run_ctu_folds(folder, *, flat: str = "cloA00023.yaml", folded: str = "cloA02
             float("inf"), float("inf"))
         errors[name] = {"d_rho": d_rho, "d_theta_degrees": d_theta,
                         "detected": _within(d_rho, d_theta)}
-    single = detect_fold(outlines["folded"], prototypes, parameters=params)
     return {"flat": flat, "folded": folded, "result": found.to_dict(),
-            "single_fold": {k: v for k, v in single.to_dict().items() if k != "fragments"},
             "annotated_folds": {n: {"theta_degrees": float(np.degrees(ln.theta)),
                                     "rho": ln.rho, "ends": ends.round(1).tolist()}
                                 for n, (ln, ends) in truths.items()},

@@ -227,11 +227,10 @@ def detect_fold(shape, prototypes: PrototypeSet, *,
         hypotheses[k] = _prototype_hypotheses(observed_outline, proto, params)
     t1 = time.perf_counter()
     observed = describe(observed_outline, n_points=params.verify_points)
-    observed_region = polygon_region(observed_outline)
     candidates = []
     for k, proto in enumerate(prototypes.contours):
         label = prototypes.labels[k]
-        cost, m = _verify(proto, observed, observed_region, params)
+        cost, m = _verify(proto, observed, params)
         candidates.append((FoldCandidate(k, label, None, "", cost, 0.0), None, m))
         for h in hypotheses[k]:
             for flap in _FLAPS[params.flaps]:
@@ -239,13 +238,11 @@ def detect_fold(shape, prototypes: PrototypeSet, *,
                     folded = fold_polygon(proto, h.line, flap=flap)
                 except DegenerateContourError:
                     continue
-                cost, m = _verify(folded.outline, observed, observed_region, params)
+                cost, m = _verify(folded.outline, observed, params)
                 candidates.append((FoldCandidate(k, label, h.line, flap, cost,
                                                  h.confidence), folded, m))
     t2 = time.perf_counter()
-    # an unfolded prototype must win by unfolded_margin to say "not folded"
-    candidates.sort(key=lambda c: c[0].cost + (params.unfolded_margin if c[0].axis is None
-                                               else 0.0))
+    candidates.sort(key=lambda c: c[0].cost)
     timings = {"hypotheses": t1 - t0, "verification": t2 - t1}
     best, folded, m = candidates[0]
     n_hyp = sum(len(h) for h in hypotheses.values())
@@ -303,18 +300,11 @@ def _prototype_hypotheses(observed: Contour, prototype: Contour,
                                 max_hypotheses=params.max_hypotheses)
 
 
-def _verify(predicted: Contour, observed, observed_region, params: FoldParameters):
-    """IDSC cost of a predicted outline against the observed one, plus the overlap term."""
+def _verify(predicted: Contour, observed, params: FoldParameters):
+    """IDSC cost of a predicted outline against the observed one's descriptor."""
     m = match(describe(predicted, n_points=params.verify_points), observed,
               mirror=params.mirror)
-    if params.overlap_weight <= 0:
-        return m.cost, m
-    transform, _ = fit_similarity(m.points_a[m.pairs[:, 0]], m.points_b[m.pairs[:, 1]],
-                                  reflection=m.mirrored)
-    placed = polygon_region(apply_transform(transform, predicted.points))
-    union = shapely.union(placed, observed_region).area
-    iou = shapely.intersection(placed, observed_region).area / union if union > 0 else 0.0
-    return m.cost + params.overlap_weight * (1.0 - iou), m
+    return m.cost, m
 
 
 def _folded_result(best: FoldCandidate, folded: FoldedPolygon, m, contour, candidates,

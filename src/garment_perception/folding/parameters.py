@@ -65,6 +65,11 @@ class FoldParameters:
         one, or each in turn.
     mirror : bool, default False
         Let verification match the mirror image.
+    area_ratios : tuple of float, default ()
+        Empty: the folded outline and the prototypes share units. Otherwise the units are
+        unknown and the folded outline is tried at each of these shares of a prototype's
+        area (a single fold hides between none and half of it), e.g. ``(0.55, 0.7,
+        0.85)``; each share costs one more round of partial matching.
 
     Notes
     -----
@@ -77,17 +82,6 @@ class FoldParameters:
     laid over, which makes the answer unique; ``flaps="both", mirror=True`` drops the
     assumptions and reports the ambiguity as near-equal alternatives. Depth tells which
     part is on top (:func:`~garment_perception.folding.unfolding_move`).
-    overlap_weight : float, default 0.0
-        Weight of ``1 - IoU`` of the predicted and observed regions, after a similarity
-        fitted to the IDSC correspondences, added to the verification cost.
-    unfolded_margin : float, default 0.0
-        How much cheaper than the best fold an unfolded prototype must match to make the
-        answer "not folded".
-    area_ratios : tuple of float, default ()
-        Empty: the folded outline and the prototypes share units. Otherwise the units are
-        unknown and the folded outline is tried at each of these shares of a prototype's
-        area (a single fold hides between none and half of it), e.g. ``(0.55, 0.7,
-        0.85)``; each share costs one more round of partial matching.
     """
 
     samples: int = 120
@@ -110,6 +104,4 @@ class FoldParameters:
     max_cost: float = 0.3
     flaps: str = "smaller"
     mirror: bool = False
-    overlap_weight: float = 0.0
     area_ratios: tuple = ()
-    unfolded_margin: float = 0.0

@@ -21,7 +21,7 @@ import numpy as np
 from garment_perception.errors import DegenerateContourError
 from garment_perception.folding.detect import _prototype_hypotheses, _verify, detect_fold
 from garment_perception.folding.parameters import FoldParameters
-from garment_perception.geometry import Contour, Line, fit_similarity, fold_polygon, polygon_region
+from garment_perception.geometry import Contour, Line, fit_similarity, fold_polygon
 from garment_perception.imaging.segmentation import garment_outline
 from garment_perception.recognition.prototypes import PrototypeSet
 from garment_perception.shape.matching import describe
@@ -124,7 +124,6 @@ def detect_folds(shape, prototypes: PrototypeSet, *, parameters: FoldParameters 
     contour, _ = garment_outline(shape)
     outline = contour.simplify(0.5)
     observed = describe(outline, n_points=params.verify_points)
-    region = polygon_region(outline)
     best = None  # (cost, prototype index, (axis1, axis2))
     for k, proto in enumerate(prototypes.contours):
         firsts = _prototype_hypotheses(outline, proto, params)[:first_candidates]
@@ -138,7 +137,7 @@ def detect_folds(shape, prototypes: PrototypeSet, *, parameters: FoldParameters 
                     twice = fold_polygon(once, h2.line).outline
                 except DegenerateContourError:
                     continue
-                cost, m = _verify(twice, observed, region, params)
+                cost, m = _verify(twice, observed, params)
                 if best is None or cost < best[0]:
                     best = (cost, k, (h1.line, h2.line), m)
     timings = {"single": sum(single.timings.values()), "total": time.perf_counter() - t0}
