@@ -10,7 +10,7 @@ import numpy as np
 from garment_perception.errors import BadImageError
 
 __all__ = ["draw_match", "draw_classification", "draw_confusion", "draw_contour_sheet",
-           "draw_fold", "save_image"]
+           "draw_fold", "draw_parse", "save_image"]
 
 
 def draw_match(match, *, size: int = 360, every: int = 3, title: str | None = None):
@@ -246,6 +246,81 @@ def draw_contour_sheet(contours, labels, *, size: int = 110, columns: int = 8):
             pts = _fit(c.points, size, 110 + k * size) + [0, r * size]
             cv2.polylines(canvas, [_fixed(pts)], True, (40, 40, 160), 2, cv2.LINE_AA, shift=4)
     return canvas
+
+
+def draw_parse(image, result, *, truth=None, panel: int = 300):
+    """Draw a grammar parse: primitives by kind, the roles, hidden parts, and the tree.
+
+    Parameters
+    ----------
+    image : ndarray of shape (H, W, 3) uint8 or (H, W) bool
+        The photo or mask the outline came from.
+    result : garment_perception.grammar.GarmentParse
+    truth : dict, optional
+        Landmark name -> ``(x, y)``: annotated landmarks, drawn as white crosses.
+    panel : int
+        Width in pixels of the parse-tree panel on the right.
+
+    Returns
+    -------
+    ndarray of shape (H, W + panel, 3), uint8
+        Simplified outline grey, Pis green (bound ones thick), Lambdas red, landmarks
+        yellow dots, predicted hidden parts magenta with a circle of one standard
+        deviation; the tree as indented text on the right.
+    """
+    img = np.asarray(image)
+    canvas = (np.where(img, 200, 40).astype(np.uint8)[:, :, None].repeat(3, 2)
+              if img.ndim == 2 else img[:, :, :3].astype(np.uint8).copy())
+    h = canvas.shape[0]
+    width = max(1, round(max(canvas.shape[:2]) / 300))
+    ps = result.primitives
+    cv2.polylines(canvas, [_fixed(ps.polygon)], True, (160, 160, 160), width, cv2.LINE_AA,
+                  shift=4)
+    bound = {id(p) for p in result.roles.values()}
+    for p in ps.primitives:
+        thick = width * (3 if id(p) in bound else 1)
+        if p.kind == "pi":
+            cv2.polylines(canvas, [_fixed(p.corners)], False, (40, 200, 40), thick,
+                          cv2.LINE_AA, shift=4)
+        else:
+            cv2.circle(canvas, tuple(_fixed(p.corners)[0, 0]), 16 * 2 * thick,
+                       (230, 40, 40), -1 if id(p) in bound else width, cv2.LINE_AA, shift=4)
+    for hp in result.hidden:
+        pts = np.array(list(hp.points.values()))
+        cv2.polylines(canvas, [_fixed(pts)], False, (230, 40, 230), width * 2, cv2.LINE_AA,
+                      shift=4)
+        for q in pts:
+            cv2.circle(canvas, tuple(_fixed(q)[0, 0]), max(16, round(16 * hp.uncertainty)),
+                       (230, 40, 230), width, cv2.LINE_AA, shift=4)
+    for q in (truth or {}).values():
+        x, y = np.round(q).astype(int)
+        cv2.drawMarker(canvas, (int(x), int(y)), (255, 255, 255), cv2.MARKER_CROSS,
+                       8 * width, width)
+    for q in result.landmarks.values():
+        cv2.circle(canvas, tuple(_fixed(q)[0, 0]), 16 * 3 * width, (250, 220, 0), -1,
+                   cv2.LINE_AA, shift=4)
+    side = np.full((h, panel, 3), 250, np.uint8)
+    lines = [f"{result.type}" + (" (complete)" if result.complete else " (partial)"),
+             f"cost {result.cost:.3f}" if np.isfinite(result.cost) else "no parse",
+             f"turned {result.orientation:.0f} deg", ""]
+    if result.configuration is not None:
+        lines += _tree_lines(result.configuration, result.primitives)
+    lines += [f"hidden: {hp.role}" for hp in result.hidden]
+    scale = 0.42
+    for k, text in enumerate(lines[: max(1, (h - 10) // 16)]):
+        cv2.putText(side, text, (6, 18 + 16 * k), cv2.FONT_HERSHEY_SIMPLEX, scale,
+                    (20, 20, 20), 1, cv2.LINE_AA)
+    return np.hstack([canvas, side])
+
+
+def _tree_lines(cfg, ps, depth: int = 0) -> list:
+    terminals = not cfg.children or all(not c.children for c in cfg.children)
+    roles = ", ".join(f"{r}={ps.primitives[i].kind}" for r, i in cfg.binding)
+    out = ["  " * depth + cfg.symbol + (f": {roles}" if terminals else "")]
+    if not terminals:
+        for child in cfg.children:
+            out += _tree_lines(child, ps, depth + 1)
+    return out
 
 
 def save_image(path, image) -> Path:

@@ -323,24 +323,15 @@ def run_ctu_folds(folder, *, flat: str = "cloA00023.yaml", folded: str = "cloA02
     dict
         The detected axes, their errors against each annotated fold, timings; JSON-ready.
     """
-    import cv2
-    from skimage.filters import threshold_multiotsu
-
     from garment_perception.datasets.ctu import read_ctu_annotation
-    from garment_perception.imaging.masks import binary_mask
-    from garment_perception.imaging.tracing import trace_contour
 
     root = Path(folder)
     root = root / "example" if (root / "example").is_dir() else root
     params = parameters or FoldParameters()
     outlines, notes = {}, {}
     for key, name in (("flat", flat), ("folded", folded)):
-        note = read_ctu_annotation(root / name)
-        grey = cv2.cvtColor(read_image(root / note.rgb), cv2.COLOR_RGB2GRAY)
-        dark = binary_mask(grey, polarity="dark",
-                           threshold=float(threshold_multiotsu(grey, classes=3)[0]))
-        outlines[key] = trace_contour(dark).simplify(0.5)
-        notes[key] = note
+        notes[key] = read_ctu_annotation(root / name)
+        outlines[key] = ctu_outline(root / notes[key].rgb)
     prototypes = PrototypeSet((notes["flat"].type,), (outlines["flat"],), (flat,))
     found = detect_folds(outlines["folded"], prototypes, parameters=params)
     scale = equivalent_major_axis(outlines["flat"])
@@ -359,6 +350,25 @@ def run_ctu_folds(folder, *, flat: str = "cloA00023.yaml", folded: str = "cloA02
                                 for n, (ln, ends) in truths.items()},
             "errors": errors, "normalised_by": "major axis of the flat pants",
             "flat_major_axis_px": scale}
+
+
+def ctu_outline(path) -> Contour:
+    """Return the garment's outline in a CTU CloPeMa colour image.
+
+    The garment is the darkest class of a three-class Otsu threshold of the grey image
+    (the garments are darker than the floor; two-class Otsu takes in the shadowed edge,
+    GrabCut the spot-lit floor).
+    """
+    import cv2
+    from skimage.filters import threshold_multiotsu
+
+    from garment_perception.imaging.masks import binary_mask
+    from garment_perception.imaging.tracing import trace_contour
+
+    grey = cv2.cvtColor(read_image(path), cv2.COLOR_RGB2GRAY)
+    dark = binary_mask(grey, polarity="dark",
+                       threshold=float(threshold_multiotsu(grey, classes=3)[0]))
+    return trace_contour(dark).simplify(0.5)
 
 
 def outline_mask(contour: Contour, *, margin: int = 20) -> tuple[np.ndarray, Contour]:

@@ -390,7 +390,8 @@ def _demo_folding(out: Path) -> None:
                   f"{len(protos)}; picture {out / 'fold.png'}", highlight=False)
 
 
-# the recognition, folding and live commands register themselves on `app` and `bench_app`
+# the recognition, folding, grammar and live commands register themselves on `app` and `bench_app`
 from garment_perception.cli import folding as _folding  # noqa: E402, F401
+from garment_perception.cli import grammar as _grammar  # noqa: E402, F401
 from garment_perception.cli import live as _live  # noqa: E402, F401
 from garment_perception.cli import recognition as _recognition  # noqa: E402, F401
