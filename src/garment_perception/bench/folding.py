@@ -356,19 +356,25 @@ def ctu_outline(path) -> Contour:
     """Return the garment's outline in a CTU CloPeMa colour image.
 
     The garment is the darkest class of a three-class Otsu threshold of the grey image
-    (the garments are darker than the floor; two-class Otsu takes in the shadowed edge,
-    GrabCut the spot-lit floor).
+    (dark garments on the lighter floor; two-class Otsu takes in the shadowed edge,
+    GrabCut the spot-lit floor). The CTU garments lie inside the view, so where that
+    class reaches the image border (a grey polo joined to the dark vignetted corners),
+    GrabCut (:func:`~garment_perception.imaging.segmentation.segment_image`) is used.
     """
     import cv2
     from skimage.filters import threshold_multiotsu
 
     from garment_perception.imaging.masks import binary_mask
-    from garment_perception.imaging.tracing import trace_contour
+    from garment_perception.imaging.segmentation import garment_outline, segment_image
 
-    grey = cv2.cvtColor(read_image(path), cv2.COLOR_RGB2GRAY)
+    photo = read_image(path)
+    grey = cv2.cvtColor(photo, cv2.COLOR_RGB2GRAY)
     dark = binary_mask(grey, polarity="dark",
                        threshold=float(threshold_multiotsu(grey, classes=3)[0]))
-    return trace_contour(dark).simplify(0.5)
+    outline, cut = garment_outline(dark)
+    if cut:
+        outline, _ = garment_outline(segment_image(photo))
+    return outline.simplify(0.5)
 
 
 def outline_mask(contour: Contour, *, margin: int = 20) -> tuple[np.ndarray, Contour]:

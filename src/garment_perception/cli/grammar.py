@@ -47,7 +47,7 @@ def grammar_train(
     from garment_perception.bench.recognition import dataset_contours
     from garment_perception.grammar import save_grammar, train_grammar
 
-    d = dataset_contours(data, split=split, label_column=label_column,
+    d = dataset_contours(data, split=split or None, label_column=label_column,
                          limit_per_class=per_class, seed=seed, jobs=jobs or default_jobs())
     pairs = [(c, lab) for c, lab in zip(d["contours"], d["labels"], strict=True) if c is not None]
     grammar, report = train_grammar([c for c, _ in pairs], [lab for _, lab in pairs],
@@ -121,7 +121,8 @@ def bench_grammar(
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.bench.grammar import run_grammar_benchmark
 
-    r = run_grammar_benchmark(data, _grammar(grammar), split=split, label_column=label_column,
+    r = run_grammar_benchmark(data, _grammar(grammar), split=split or None,
+                              label_column=label_column,
                               masks=masks, jobs=jobs or default_jobs(),
                               params=_params(orientation, ranges))
     table = Table(title=f"grammar ({ranges} ranges) on {r['n_images']} images")
@@ -185,7 +186,7 @@ def bench_grammar_topdown(
     from garment_perception.bench.grammar import run_topdown
     from garment_perception.bench.recognition import dataset_contours
 
-    d = dataset_contours(data, split=split, label_column=label_column,
+    d = dataset_contours(data, split=split or None, label_column=label_column,
                          jobs=jobs or default_jobs())
     r = run_topdown(d["contours"], d["labels"], _grammar(grammar), depth=depth)
     med = "-" if r["error_median"] is None else f"{r['error_median']:.3f}"

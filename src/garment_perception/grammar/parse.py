@@ -61,6 +61,10 @@ class ParseParameters:
         outline).
     primitives : dict
         Keywords for :func:`~garment_perception.grammar.primitives.extract_primitives`.
+    scales : tuple of dict
+        More keyword sets: the primitives are also extracted with each, and the
+        candidates of every set compete (a rounded hem may be a Pi at one scale only).
+        The default adds a coarser simplification (3.5 % of ``sqrt(area)``).
     """
 
     orientation: str = "upright"
@@ -72,6 +76,7 @@ class ParseParameters:
     neighbours: int = 5
     max_configurations: int = 300
     primitives: dict = field(default_factory=dict)
+    scales: tuple = ({"tolerance": 0.035},)
 
     def __post_init__(self):
         if self.orientation not in ("upright", "any"):
@@ -505,8 +510,55 @@ def _score(gtype, values: dict, learned: dict | None, params: ParseParameters) -
         lo = attribute_space([hand[n][0] for n in names])
         hi = attribute_space([hand[n][1] for n in names])
         nearest = 0.0
-    outside = float(((v < lo) | (v > hi)).mean())
-    return nearest + params.range_weight * outside
+    out = (v < lo) | (v > hi)
+    hard = np.array([a.hard for a in gtype.attributes if a.name in values])
+    if (out & hard).any():
+        return np.inf  # an inconsistent configuration is no parse
+    return nearest + params.range_weight * float(out.mean())
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    cost: float
+    fit: float
+    gtype: object
+    binding: dict
+    cfg: Configuration
+    complete: bool
+    values: dict
+    phi: float
+    prims: list
+    rotation: np.ndarray
+    origin: np.ndarray
+    primitives: PrimitiveSet
+
+
+def scored_candidates(grammar: Grammar, gtypes, primitive_sets, params: ParseParameters):
+    """Yield every candidate parse of every type, in every frame, with its cost.
+
+    The candidates of :func:`_candidates` for each primitive set (one per simplification
+    scale) and each frame of :func:`frame_angles`; a candidate's fit is its attribute
+    score (:func:`_score`) plus the missing primitive confidence, its cost the fit plus
+    the penalty for what it lacks (:func:`_missing`). Inconsistent candidates (a hard
+    attribute out of range) are left out.
+    """
+    for ps in primitive_sets:
+        for phi in frame_angles(ps.polygon, params.orientation):
+            prims, rotation, origin, extent = _in_frame(ps, phi)
+            configs = parse_configurations(grammar, prims,
+                                           max_configurations=params.max_configurations)
+            for gtype in gtypes:
+                learned = grammar.learned.get(gtype.name)
+                for binding, cfg, complete, n_roles in _candidates(grammar, gtype, configs):
+                    values = _attributes(gtype, prims, binding, extent)
+                    conf = float(np.mean([prims[i].confidence for i in binding.values()]))
+                    fit = (_score(gtype, values, learned, params)
+                           + params.confidence_weight * (1.0 - conf))
+                    cost = fit + params.missing_weight * _missing(binding, values, n_roles,
+                                                                  gtype)
+                    if np.isfinite(cost):
+                        yield _Candidate(cost, fit, gtype, binding, cfg, complete, values,
+                                         phi, prims, rotation, origin, ps)
 
 
 def parse(shape, grammar: Grammar | None = None, *, types=None,
@@ -554,7 +606,7 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
     t0 = time.perf_counter()
     contour, _ = garment_outline(shape)
     contour = contour if isinstance(contour, Contour) else Contour(contour)
-    ps = extract_primitives(contour, **params.primitives)
+    sets = [extract_primitives(contour, **kw) for kw in (params.primitives, *params.scales)]
     t1 = time.perf_counter()
     gtypes = [grammar.type(t) for t in types] if types else list(grammar.types)
     if params.ranges == "learned" and any(t.name in grammar.learned for t in gtypes):
@@ -562,22 +614,11 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
         gtypes = [t for t in gtypes if t.name in grammar.learned]
     best = None
     alternatives = {t.name: np.inf for t in gtypes}
-    for phi in frame_angles(ps.polygon, params.orientation):
-        prims, rotation, origin, extent = _in_frame(ps, phi)
-        configs = parse_configurations(grammar, prims,
-                                       max_configurations=params.max_configurations)
-        for gtype in gtypes:
-            learned = grammar.learned.get(gtype.name)
-            for binding, cfg, complete, n_roles in _candidates(grammar, gtype, configs):
-                values = _attributes(gtype, prims, binding, extent)
-                conf = float(np.mean([prims[i].confidence for i in binding.values()]))
-                fit = (_score(gtype, values, learned, params)
-                       + params.confidence_weight * (1.0 - conf))
-                cost = fit + params.missing_weight * _missing(binding, values, n_roles, gtype)
-                alternatives[gtype.name] = min(alternatives[gtype.name], cost)
-                if best is None or cost < best[0]:
-                    best = (cost, fit, gtype, binding, cfg, complete, values, phi, prims,
-                            rotation, origin)
+    for c in scored_candidates(grammar, gtypes, sets, params):
+        alternatives[c.gtype.name] = min(alternatives[c.gtype.name], c.cost)
+        if best is None or c.cost < best.cost:
+            best = c
+    ps = best.primitives if best is not None else sets[0]
     t2 = time.perf_counter()
     seconds = {"primitives": t1 - t0, "parsing": t2 - t1}
     if best is None:
@@ -585,7 +626,9 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
                   else "no rule of the grammar fits the primitives")
         return GarmentParse("unknown", None, np.inf, np.inf, False, ps, {}, {}, None, (), {},
                             (), 0.0, alternatives, reason, seconds)
-    cost, fit, gtype, binding, cfg, complete, values, phi, prims, rotation, origin = best
+    cost, fit, gtype, binding, cfg = best.cost, best.fit, best.gtype, best.binding, best.cfg
+    complete, values, phi, prims = best.complete, best.values, best.phi, best.prims
+    rotation, origin = best.rotation, best.origin
     hidden = _predict_hidden(grammar, gtype, prims, binding, rotation, origin, ps.size)
     landmarks, predicted = _landmarks(gtype, prims, binding, hidden, rotation, origin)
     limit = unknown_threshold(grammar, params)

@@ -113,12 +113,17 @@ class Attribute:
     hand_range : tuple of float
         The range an engineer sets from the report and human proportions, used when no
         learned range is given.
+    hard : bool
+        A consistency constraint (the two legs as long as each other): a configuration
+        outside its range is not a parse at all, so the parser has to explain it another
+        way, e.g. with one leg folded and its hem hidden.
     """
 
     name: str
     numerator: tuple
     denominator: tuple
     hand_range: tuple
+    hard: bool = False
 
 
 @dataclass(frozen=True)
@@ -226,7 +231,8 @@ class Grammar:
             "types": [{"name": t.name, "symbol": t.symbol, "family": t.family,
                        "attributes": [{"name": a.name, "numerator": _listed(a.numerator),
                                        "denominator": _listed(a.denominator),
-                                       "hand_range": list(a.hand_range)}
+                                       "hand_range": list(a.hand_range),
+                                       "hard": a.hard}
                                       for a in t.attributes],
                        "landmarks": [list(x) for x in t.landmarks],
                        "variants": list(t.variants),
@@ -251,7 +257,8 @@ class Grammar:
         types = tuple(
             GarmentType(t["name"], t["symbol"], t["family"],
                         tuple(Attribute(a["name"], _tupled(a["numerator"]),
-                                        _tupled(a["denominator"]), tuple(a["hand_range"]))
+                                        _tupled(a["denominator"]), tuple(a["hand_range"]),
+                                        bool(a.get("hard", False)))
                               for a in t["attributes"]),
                         tuple(tuple(x) for x in t["landmarks"]),
                         tuple(t.get("variants", ())),
@@ -575,7 +582,7 @@ def _legs(*, long: bool) -> tuple:
         Attribute("right_hem_over_waist", ("width", "right_hem"), ("width", "waist"),
                   (0.3, 0.75) if long else (0.4, 0.9)),
         Attribute("leg_ratio", ("dist", "waist.left", "left_hem.left"),
-                  ("dist", "waist.right", "right_hem.right"), (0.8, 1.25)),
+                  ("dist", "waist.right", "right_hem.right"), (0.8, 1.25), hard=True),
         Attribute("leg_over_waist", outseam, ("width", "waist"),
                   (1.4, 3.0) if long else (0.4, 1.3)),
         Attribute("height_over_breadth", *_ASPECT, (1.2, 3.0) if long else (0.5, 1.4)),
@@ -588,6 +595,11 @@ def _legs(*, long: bool) -> tuple:
                   (0.2, 0.6)),
         Attribute("hems_over_waist", ("width", "hems"), ("width", "waist"),
                   (0.8, 1.5) if long else (0.9, 1.8)),
+        # each leg on its own, so that a partial parse still knows how long a leg is
+        Attribute("left_leg_over_waist", ("dist", "waist.left", "left_hem.left"),
+                  ("width", "waist"), (1.4, 3.0) if long else (0.4, 1.3)),
+        Attribute("right_leg_over_waist", ("dist", "waist.right", "right_hem.right"),
+                  ("width", "waist"), (1.4, 3.0) if long else (0.4, 1.3)),
     )
 
 
@@ -603,7 +615,7 @@ def _sleeves(*, long: bool) -> tuple:
                                     ("dy", "right_armpit", "hem")),
                   ("width", "hem"), (0.6, 1.8)),
         Attribute("side_ratio", ("dist", "left_armpit", "hem.left"),
-                  ("dist", "right_armpit", "hem.right"), (0.8, 1.25)),
+                  ("dist", "right_armpit", "hem.right"), (0.8, 1.25), hard=True),
         Attribute("sleeve_over_hem", sleeve, ("width", "hem"),
                   (0.1, 0.6) if not long else (0.5, 1.5)),
         Attribute("sleeve_width_over_hem", ("mean", ("width", "left_sleeve"),
@@ -618,6 +630,10 @@ def _sleeves(*, long: bool) -> tuple:
                   (0.12, 0.45)),
         Attribute("hem_over_breadth", ("width", "hem"), ("breadth",), (0.3, 1.0)),
         Attribute("neck_offset", ("offset", "neck"), ("breadth",), (0.0, 0.12)),
+        Attribute("left_sleeve_over_hem", ("dist", "left_armpit", "left_sleeve"),
+                  ("width", "hem"), (0.1, 0.6) if not long else (0.5, 1.5)),
+        Attribute("right_sleeve_over_hem", ("dist", "right_armpit", "right_sleeve"),
+                  ("width", "hem"), (0.1, 0.6) if not long else (0.5, 1.5)),
     )
 
 

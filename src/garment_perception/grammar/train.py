@@ -10,6 +10,7 @@ prediction of hidden parts.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -20,16 +21,10 @@ from garment_perception.errors import DatasetError, GarmentPerceptionError
 from garment_perception.geometry.transforms import apply_transform, fit_similarity
 from garment_perception.grammar.parse import (
     ParseParameters,
-    _attributes,
-    _candidates,
-    _in_frame,
-    _missing,
     _point_getter,
     _role_kind,
-    _score,
-    frame_angles,
     parse,
-    parse_configurations,
+    scored_candidates,
 )
 from garment_perception.grammar.primitives import PI, extract_primitives
 from garment_perception.grammar.rules import (
@@ -68,26 +63,17 @@ def _best_candidate(grammar, gtype, contour, params):
     Complete or partial; returns its cost, attribute values, role points (None unless
     complete) and whether it is complete.
     """
-    ps = extract_primitives(contour, **params.primitives)
-    hand = ParseParameters(orientation=params.orientation, ranges="hand",
-                           primitives=params.primitives)
-    names = role_points(grammar, gtype)
-    best = None
-    for phi in frame_angles(ps.polygon, params.orientation):
-        prims, rotation, origin, extent = _in_frame(ps, phi)
-        configs = parse_configurations(grammar, prims,
-                                       max_configurations=params.max_configurations)
-        for binding, _, complete, n_roles in _candidates(grammar, gtype, configs):
-            values = _attributes(gtype, prims, binding, extent)
-            conf = float(np.mean([prims[i].confidence for i in binding.values()]))
-            cost = (_score(gtype, values, None, hand) + hand.confidence_weight * (1 - conf)
-                    + hand.missing_weight * _missing(binding, values, n_roles, gtype))
-            if best is None or cost < best[0]:
-                point = _point_getter(prims, binding)
-                pts = np.array([point(n) if n.split(".")[0] in binding else [np.nan] * 2
-                                for n in names]) if complete else None
-                best = (cost, values, pts, complete)
-    return best
+    sets = [extract_primitives(contour, **kw) for kw in (params.primitives, *params.scales)]
+    hand = replace(params, ranges="hand")
+    best = min(scored_candidates(grammar, [gtype], sets, hand), key=lambda c: c.cost,
+               default=None)
+    if best is None:
+        return None
+    pts = None
+    if best.complete:
+        point = _point_getter(best.prims, best.binding)
+        pts = np.array([point(n) for n in role_points(grammar, gtype)])
+    return best.cost, best.values, pts, best.complete
 
 
 def _procrustes_mean(shapes: np.ndarray, iterations: int = 5):
