@@ -216,7 +216,7 @@ def demo(
     out: Path = typer.Option(Path("demo-output"), help="Folder for the demo's files."),
     jobs: int = typer.Option(None, help="Worker processes (default: all cores)."),
 ):
-    """Generate silhouettes; match, retrieve, classify; run the live loop; find folds."""
+    """Generate silhouettes; match, retrieve, classify; live loop; folds; parse parts."""
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.bench.retrieval import run_retrieval
     from garment_perception.datasets.synthetic import write_synthetic_dataset
@@ -249,6 +249,7 @@ def demo(
     console.print(f"picture of the correspondences: {picture}")
     _demo_recognition(data, out)
     _demo_folding(out)
+    _demo_grammar(out)
 
 
 def _demo_recognition(data, out: Path) -> None:
@@ -388,6 +389,28 @@ def _demo_folding(out: Path) -> None:
     console.print(f"folding: {len(protos)} shipped garment outlines folded virtually, all "
                   f"five types competing: type and axis found for {found_right} of "
                   f"{len(protos)}; picture {out / 'fold.png'}", highlight=False)
+
+
+def _demo_grammar(out: Path) -> None:
+    """Parse the shipped garment outlines into parts; fold their legs and sleeves away."""
+    from garment_perception.bench.folding import outline_mask
+    from garment_perception.bench.grammar import run_topdown
+    from garment_perception.draw import draw_parse, save_image
+    from garment_perception.grammar import default_grammar, parse
+    from garment_perception.recognition import default_prototypes
+
+    protos = default_prototypes("folding")
+    parses = [parse(c) for c in protos.contours]
+    right = sum(r.type == label for r, label in zip(parses, protos.labels, strict=True))
+    mask, outline = outline_mask(protos.contours[0])
+    save_image(out / "parse.png", draw_parse(mask, parse(outline)))
+    top = run_topdown(protos.contours, protos.labels, default_grammar())
+    med = "-" if top["error_median"] is None else f"{top['error_median']:.3f}"
+    console.print(f"grammar: {right} of {len(parses)} shipped outlines parsed to their type "
+                  f"({sum(r.complete for r in parses)} completely); {top['n_folds']} legs and "
+                  f"sleeves folded away, predicted top-down in "
+                  f"{100 * top['hidden_predicted']:.0f}% (median corner error {med} of "
+                  f"sqrt(area)); picture {out / 'parse.png'}", highlight=False)
 
 
 # the recognition, folding, grammar and live commands register themselves on `app` and `bench_app`

@@ -16,8 +16,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 
 from garment_perception.geometry import Contour, Line
+from garment_perception.geometry.contour import polygon_region
 from garment_perception.geometry.transforms import apply_transform, fit_similarity
 from garment_perception.grammar.primitives import PI, PrimitiveSet, extract_primitives
 from garment_perception.grammar.rules import (
@@ -59,6 +61,9 @@ class ParseParameters:
     max_configurations : int
         Per symbol, the most confident configurations kept (bounds the work on a ragged
         outline).
+    max_verified : int
+        The cheapest candidates checked top-down, in order: the first whose predicted
+        hidden parts lie out of view wins (else the cheapest, without predictions).
     primitives : dict
         Keywords for :func:`~garment_perception.grammar.primitives.extract_primitives`.
     scales : tuple of dict
@@ -75,6 +80,7 @@ class ParseParameters:
     max_cost: float | None = None
     neighbours: int = 5
     max_configurations: int = 300
+    max_verified: int = 20
     primitives: dict = field(default_factory=dict)
     scales: tuple = ({"tolerance": 0.035},)
 
@@ -437,9 +443,9 @@ def _candidates(grammar: Grammar, gtype, configs: dict) -> list:
                 continue
             seen.add(key)
             found.append((dict(key), cfg, False, n))
+    # a variant sees fewer parts than the type has: its missing share is the main one's
     for symbol in gtype.variants:
-        n = len(grammar.roles(symbol))
-        found += [(cfg.roles, cfg, False, n) for cfg in configs.get(symbol, [])]
+        found += [(cfg.roles, cfg, False, len(roles)) for cfg in configs.get(symbol, [])]
     return found
 
 
@@ -614,10 +620,20 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
         gtypes = [t for t in gtypes if t.name in grammar.learned]
     best = None
     alternatives = {t.name: np.inf for t in gtypes}
+    ranked = []
     for c in scored_candidates(grammar, gtypes, sets, params):
         alternatives[c.gtype.name] = min(alternatives[c.gtype.name], c.cost)
-        if best is None or c.cost < best.cost:
-            best = c
+        ranked.append(c)
+    ranked.sort(key=lambda c: c.cost)
+    best, hidden = None, ()
+    for c in ranked[: params.max_verified]:
+        guess = _predict_hidden(grammar, c.gtype, c.prims, c.binding, c.rotation, c.origin,
+                                c.primitives.size)
+        if _hidden_out_of_view(guess, contour):
+            best, hidden = c, guess
+            break
+    if best is None and ranked:  # none verified: the cheapest, without predictions
+        best = ranked[0]
     ps = best.primitives if best is not None else sets[0]
     t2 = time.perf_counter()
     seconds = {"primitives": t1 - t0, "parsing": t2 - t1}
@@ -629,7 +645,6 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
     cost, fit, gtype, binding, cfg = best.cost, best.fit, best.gtype, best.binding, best.cfg
     complete, values, phi, prims = best.complete, best.values, best.phi, best.prims
     rotation, origin = best.rotation, best.origin
-    hidden = _predict_hidden(grammar, gtype, prims, binding, rotation, origin, ps.size)
     landmarks, predicted = _landmarks(gtype, prims, binding, hidden, rotation, origin)
     limit = unknown_threshold(grammar, params)
     # what is there must fit; what is missing only ranks the candidates (a folded leg
@@ -643,6 +658,26 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
                         {r: ps.primitives[i] for r, i in binding.items()}, values, cfg,
                         hidden, landmarks, predicted, float(np.degrees(phi)), alternatives,
                         reason, seconds)
+
+
+def _hidden_out_of_view(hidden: tuple, contour: Contour) -> bool:
+    """Top-down check: a hidden part must lie where the outline does not show it.
+
+    A folded or tucked limb would, unfolded, reach beyond the visible outline; a
+    prediction whose centre falls well inside it (more than a tenth of the part's own
+    size from the border) contradicts what the camera sees there.
+    """
+    if not hidden:
+        return True
+    region = polygon_region(contour.points)
+    border = shapely.LinearRing(contour.points)
+    for part in hidden:
+        pts = np.array(list(part.points.values()))
+        centre = shapely.Point(*pts.mean(axis=0))
+        reach = max(float(np.hypot(*np.ptp(pts, axis=0))), 1.0)
+        if region.contains(centre) and border.distance(centre) > 0.1 * reach:
+            return False
+    return True
 
 
 def unknown_threshold(grammar: Grammar, params: ParseParameters) -> float:
