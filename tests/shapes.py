@@ -27,3 +27,14 @@ def disc_mask(size=64, radius=20, centre=None):
     cy, cx = centre or (size / 2, size / 2)
     yy, xx = np.mgrid[:size, :size]
     return (xx - cx) ** 2 + (yy - cy) ** 2 <= radius**2
+
+
+def garment_points(kind, seed, *, jitter=0.0):
+    """A generated garment outline (x, y) in pixels, upright, optionally stretched and
+    nudged (``jitter``: relative spread), as real garments vary."""
+    rng = np.random.default_rng(seed)
+    pts = garment_outline(kind, rng=rng)
+    if jitter:
+        pts = pts * rng.uniform(1 - jitter, 1 + jitter, 2)
+        pts = pts + rng.normal(scale=jitter / 5, size=pts.shape)
+    return pts * 150 + 400

@@ -303,6 +303,7 @@ def draw_parse(image, result, *, truth=None, panel: int = 300):
     lines = [f"{result.type}" + (" (complete)" if result.complete else " (partial)"),
              f"cost {result.cost:.3f}" if np.isfinite(result.cost) else "no parse",
              f"turned {result.orientation:.0f} deg", ""]
+    lines += [f"{role}: {p.kind}" for role, p in result.roles.items()] + [""]
     if result.configuration is not None:
         lines += _tree_lines(result.configuration, result.primitives)
     lines += [f"hidden: {hp.role}" for hp in result.hidden]

@@ -1,7 +1,6 @@
 import numpy as np
 import pytest
 
-from garment_perception.datasets.synthetic import garment_outline
 from garment_perception.errors import EmptyMaskError
 from garment_perception.grammar import (
     ParseParameters,
@@ -13,17 +12,14 @@ from garment_perception.grammar import (
 from garment_perception.grammar.parse import _in_frame
 from garment_perception.grammar.primitives import extract_primitives
 
+from tests.shapes import garment_points
+
 TYPES = ("trousers", "shorts", "tshirt", "longsleeve", "skirt")
 HAND = ParseParameters(ranges="hand")
 
 
 def _outline(kind, seed, *, jitter=0.0):
-    rng = np.random.default_rng(seed)
-    pts = garment_outline(kind, rng=rng)
-    if jitter:  # stretched and nudged, as real garments are
-        pts = pts * rng.uniform(1 - jitter, 1 + jitter, 2)
-        pts = pts + rng.normal(scale=jitter / 5, size=pts.shape)
-    return pts * 150 + 400
+    return garment_points(kind, seed, jitter=jitter)
 
 
 @pytest.fixture(scope="module")

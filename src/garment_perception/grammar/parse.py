@@ -599,10 +599,13 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
 
     Examples
     --------
-    >>> from garment_perception.datasets.synthetic import garment_outline as synth
-    >>> result = parse(synth("trousers", seed=0))
-    >>> result.type, result.complete
-    ('trousers', True)
+    A real pair of shorts (an outline shipped with the folding prototypes):
+
+    >>> from garment_perception.recognition import default_prototypes
+    >>> protos = default_prototypes("folding")
+    >>> result = parse(protos.contours[list(protos.labels).index("shorts")])
+    >>> result.type, result.complete, len(result.landmarks)
+    ('shorts', True, 7)
     """
     from garment_perception.grammar.train import default_grammar
     from garment_perception.imaging.segmentation import garment_outline

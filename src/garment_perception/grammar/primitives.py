@@ -151,7 +151,7 @@ def corner_turns(polygon, reach: float) -> np.ndarray:
     Examples
     --------
     >>> square = [[0, 0], [0, 5], [0, 10], [10, 10], [10, 0]]
-    >>> np.degrees(corner_turns(square, 2.0)).round()
+    >>> np.degrees(corner_turns(square, 2.0)).round() + 0.0
     array([90.,  0., 90., 90., 90.])
     """
     p = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)

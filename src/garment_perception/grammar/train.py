@@ -121,12 +121,13 @@ def train_grammar(outlines, labels, grammar: Grammar | None = None, *,
 
     Examples
     --------
-    >>> from garment_perception.datasets.synthetic import garment_outline as synth
-    >>> outlines = [synth(t, seed=s) for t in ("trousers", "tshirt") for s in range(4)]
-    >>> labels = [t for t in ("trousers", "tshirt") for s in range(4)]
-    >>> g, report = train_grammar(outlines, labels)
-    >>> report["trousers"]["parsed"], sorted(g.learned["trousers"]["ranges"])[:2]
-    (4, ['height_over_breadth', 'leg_over_waist'])
+    >>> from garment_perception.datasets.synthetic import garment_outline
+    >>> kinds = ("trousers", "tshirt")
+    >>> outlines = [garment_outline(k, rng=np.random.default_rng(s)) * 150
+    ...             for k in kinds for s in range(4)]
+    >>> g, report = train_grammar(outlines, [k for k in kinds for _ in range(4)])
+    >>> report["trousers"]["parsed"], g.learned["trousers"]["n"]
+    (4, 4)
     """
     grammar = grammar or report_grammar()
     params = params or ParseParameters()
