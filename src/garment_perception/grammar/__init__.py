@@ -9,7 +9,6 @@ top-down; :func:`train_grammar` learns the attributes from labelled outlines.
 from garment_perception.grammar.parse import (
     Configuration,
     GarmentParse,
-    HiddenPart,
     ParseParameters,
     parse,
     parse_configurations,
@@ -32,6 +31,7 @@ from garment_perception.grammar.rules import (
     Relation,
     report_grammar,
 )
+from garment_perception.grammar.topdown import HiddenPart
 from garment_perception.grammar.train import (
     default_grammar,
     load_grammar,

@@ -2,12 +2,15 @@
 
 For each garment the parser builds the grammar's graph on the fly (report section 6.4):
 every configuration of every rule that the primitives of *this* outline allow, not the
-first found. A full configuration of a type's symbol is a complete parse; the children of
-a type's rules (e.g. a waist, the crotch and one hem) are partial parses, whose missing
-primitives are predicted top-down from the type's mean shape (section 6.5). Each candidate
-is scored by its attributes: the distance to the nearest training configuration of its
-type (learned grammar) and how many attributes leave their ranges, the primitives'
-confidence and the share of roles missing. The cheapest candidate names the type.
+first found. A full configuration of a type's symbol is a complete parse; the rules below
+it give partial parses (a waist, the crotch and one hem), a complete parse read without
+one of its Pis another (that Pi may be a fold's edge), and a type's variants (trousers
+with the legs together) a third kind. Each candidate is scored by its attributes: the
+mean distance to the nearest training configurations of its type (learned grammar) and
+how many attributes leave their ranges (a "hard" one out of range rules the candidate
+out), the primitives' confidence and the share of roles and attributes missing. The
+cheapest candidate whose hidden parts, predicted top-down
+(:mod:`~garment_perception.grammar.topdown`), lie out of view names the type.
 """
 
 from __future__ import annotations
@@ -16,11 +19,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import shapely
 
-from garment_perception.geometry import Contour, Line
-from garment_perception.geometry.contour import polygon_region
-from garment_perception.geometry.transforms import apply_transform, fit_similarity
+from garment_perception.geometry import Contour
 from garment_perception.grammar.primitives import PI, PrimitiveSet, extract_primitives
 from garment_perception.grammar.rules import (
     AndRule,
@@ -30,8 +30,14 @@ from garment_perception.grammar.rules import (
     measure,
     measure_roles,
 )
+from garment_perception.grammar.topdown import (
+    _point_getter,
+    hidden_out_of_view,
+    name_landmarks,
+    predict_hidden,
+)
 
-__all__ = ["ParseParameters", "Configuration", "HiddenPart", "GarmentParse", "parse",
+__all__ = ["ParseParameters", "Configuration", "GarmentParse", "parse",
            "parse_configurations", "frame_angles", "unknown_threshold"]
 
 
@@ -163,32 +169,6 @@ class Configuration:
 
 
 @dataclass(frozen=True)
-class HiddenPart:
-    """A role a partial parse lacks, predicted top-down.
-
-    Attributes
-    ----------
-    role : str
-    points : dict
-        Point name (e.g. ``"left_hem.left"``) -> ``(x, y)`` in the image.
-    uncertainty : float
-        One standard deviation of the prediction, pixels (from the spread of the
-        training configurations around the type's mean shape).
-    """
-
-    role: str
-    points: dict
-    uncertainty: float
-
-    def to_dict(self) -> dict:
-        """Return the prediction as plain lists and dicts (JSON-ready)."""
-        return {"role": self.role,
-                "points": {k: [round(float(v[0]), 2), round(float(v[1]), 2)]
-                           for k, v in self.points.items()},
-                "uncertainty_px": round(float(self.uncertainty), 2)}
-
-
-@dataclass(frozen=True)
 class GarmentParse:
     """The answer of :func:`parse`.
 
@@ -213,7 +193,7 @@ class GarmentParse:
         Attribute name -> value (the ratio) on the best candidate.
     configuration : Configuration or None
         The best candidate's derivation (the parse tree).
-    hidden : tuple of HiddenPart
+    hidden : tuple of :class:`~garment_perception.grammar.topdown.HiddenPart`
         Top-down predictions of the roles a partial parse lacks.
     landmarks : dict
         CTU CloPeMa landmark name -> ``(x, y)`` (predicted ones included).
@@ -473,13 +453,6 @@ def _missing(binding: dict, values: dict, n_roles: int, gtype) -> float:
                   + (1.0 - len(values) / max(len(gtype.attributes), 1)))
 
 
-def _point_getter(prims, binding):
-    def point(name: str):
-        role, _, which = name.partition(".")
-        return prims[binding[role]].point(which or None)
-    return point
-
-
 def _attributes(gtype, prims, binding, extent) -> dict:
     point = _point_getter(prims, binding)
     values = {}
@@ -630,9 +603,9 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
     ranked.sort(key=lambda c: c.cost)
     best, hidden = None, ()
     for c in ranked[: params.max_verified]:
-        guess = _predict_hidden(grammar, c.gtype, c.prims, c.binding, c.rotation, c.origin,
+        guess = predict_hidden(grammar, c.gtype, c.prims, c.binding, c.rotation, c.origin,
                                 c.primitives.size)
-        if _hidden_out_of_view(guess, contour):
+        if hidden_out_of_view(guess, contour):
             best, hidden = c, guess
             break
     if best is None and ranked:  # none verified: the cheapest, without predictions
@@ -648,7 +621,7 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
     cost, fit, gtype, binding, cfg = best.cost, best.fit, best.gtype, best.binding, best.cfg
     complete, values, phi, prims = best.complete, best.values, best.phi, best.prims
     rotation, origin = best.rotation, best.origin
-    landmarks, predicted = _landmarks(gtype, prims, binding, hidden, rotation, origin)
+    landmarks, predicted = name_landmarks(gtype, prims, binding, hidden, rotation, origin)
     limit = unknown_threshold(grammar, params)
     # what is there must fit; what is missing only ranks the candidates (a folded leg
     # is still trousers)
@@ -663,26 +636,6 @@ def parse(shape, grammar: Grammar | None = None, *, types=None,
                         reason, seconds)
 
 
-def _hidden_out_of_view(hidden: tuple, contour: Contour) -> bool:
-    """Top-down check: a hidden part must lie where the outline does not show it.
-
-    A folded or tucked limb would, unfolded, reach beyond the visible outline; a
-    prediction whose centre falls well inside it (more than a tenth of the part's own
-    size from the border) contradicts what the camera sees there.
-    """
-    if not hidden:
-        return True
-    region = polygon_region(contour.points)
-    border = shapely.LinearRing(contour.points)
-    for part in hidden:
-        pts = np.array(list(part.points.values()))
-        centre = shapely.Point(*pts.mean(axis=0))
-        reach = max(float(np.hypot(*np.ptp(pts, axis=0))), 1.0)
-        if region.contains(centre) and border.distance(centre) > 0.1 * reach:
-            return False
-    return True
-
-
 def unknown_threshold(grammar: Grammar, params: ParseParameters) -> float:
     """Return the fit above which a parse answers "unknown".
 
@@ -695,87 +648,3 @@ def unknown_threshold(grammar: Grammar, params: ParseParameters) -> float:
     return 1.5
 
 
-def _to_image(q, rotation, origin):
-    return np.asarray(q) @ rotation + origin
-
-
-def _predict_hidden(grammar, gtype, prims, binding, rotation, origin, size) -> tuple:
-    """Top-down: the roles a partial parse lacks, from the roles it has.
-
-    A role whose mirror partner is bound is the partner reflected across the garment's
-    axis (when the axis roles are bound): garments lie roughly symmetric. Otherwise the
-    type's mean shape is placed on the bound roles by a similarity fit. The uncertainty
-    is the spread of the training configurations around the mean shape at those points.
-    """
-    learned = grammar.learned.get(gtype.name)
-    roles = grammar.roles(gtype.symbol)
-    missing = [r for r in roles if r not in binding]
-    if not missing or not learned or "mean_shape" not in learned \
-            or not set(binding) <= set(roles):  # a variant: its own roles, no mean shape
-        return ()
-    names = learned["points"]
-    mean = np.asarray(learned["mean_shape"], dtype=np.float64)
-    std = np.asarray(learned["shape_std"], dtype=np.float64)
-    point = _point_getter(prims, binding)
-    have = [k for k, n in enumerate(names) if n.split(".")[0] in binding]
-    if len(have) < 2:
-        return ()
-    observed = np.array([point(names[k]) for k in have])
-    matrix, _ = fit_similarity(mean[have], observed)
-    scale = float(np.sqrt(abs(np.linalg.det(matrix[:, :2]))))
-    axis = _symmetry_axis(gtype, point, binding)
-    partner = {a: b for a, b in gtype.mirror} | {b: a for a, b in gtype.mirror}
-    out = []
-    for role in missing:
-        ks = [k for k, n in enumerate(names) if n.split(".")[0] == role]
-        q = apply_transform(matrix, mean[ks])
-        other = partner.get(role)
-        if axis is not None and other in binding:
-            # the partner's corners, mirrored: its left corner becomes this role's right
-            mirrored = {n.replace(other, role): axis.reflect(point(n))[0]
-                        for n in (other + ".left", other + ".right", other)
-                        if n != other or len(prims[binding[other]].corners) == 1}
-            swap = {".left": ".right", ".right": ".left"}
-            q = np.array([mirrored.get(_swapped(names[k], swap), q[j])
-                          for j, k in enumerate(ks)])
-        pts = {names[k]: _to_image(q[j], rotation, origin) for j, k in enumerate(ks)}
-        out.append(HiddenPart(role, pts, float(np.mean(std[ks]) * scale)))
-    return tuple(out)
-
-
-def _swapped(name: str, swap: dict) -> str:
-    for a, b in swap.items():
-        if name.endswith(a):
-            return name[: -len(a)] + b
-    return name
-
-
-def _symmetry_axis(gtype, point, binding):
-    """Return the garment's axis through the mean points of ``gtype.axis`` (or None)."""
-    if not gtype.axis or not all(r in binding for group in gtype.axis for r in group):
-        return None
-    a, b = (np.mean([point(r) for r in group], axis=0) for group in gtype.axis[:2])
-    if np.hypot(*(b - a)) < 1e-9:
-        return None
-    return Line.through(a, b)
-
-
-def _landmarks(gtype, prims, binding, hidden, rotation, origin):
-    point = _point_getter(prims, binding)
-    guessed = {}
-    for h in hidden:
-        guessed.update(h.points)
-    found, predicted = {}, []
-    for name, label in gtype.landmarks:
-        role = name.split(".")[0]
-        if role in binding:
-            found[label] = _to_image(point(name), rotation, origin)
-        elif name in guessed:
-            found[label] = guessed[name]
-            predicted.append(label)
-        elif role + ".left" in guessed:  # inner/outer of a predicted Pi: by the centroid
-            pair = [guessed[role + ".left"], guessed[role + ".right"]]
-            far = int(np.hypot(*(pair[1] - origin)) > np.hypot(*(pair[0] - origin)))
-            found[label] = pair[far if name.endswith(".outer") else 1 - far]
-            predicted.append(label)
-    return found, tuple(predicted)

@@ -22,7 +22,8 @@ from garment_perception.errors import DegenerateContourError
 from garment_perception.geometry import Contour
 from garment_perception.geometry.contour import signed_area
 
-__all__ = ["PI", "LAMBDA", "Primitive", "PrimitiveSet", "turning_angles", "extract_primitives"]
+__all__ = ["PI", "LAMBDA", "Primitive", "PrimitiveSet", "turning_angles", "corner_turns",
+           "extract_primitives"]
 
 PI = "pi"
 LAMBDA = "lambda"
@@ -76,11 +77,10 @@ class PrimitiveSet:
     Attributes
     ----------
     polygon : ndarray of shape (M, 2)
-        Vertices of the simplified outline, counter-clockwise on screen, flat vertices
-        removed.
+        Vertices of the simplified outline, counter-clockwise on screen.
     turns : ndarray of shape (M,)
-        Turning angle at each vertex in radians: positive at a convex corner, negative at
-        a concave one.
+        Turning angle at each vertex (:func:`turning_angles`) in radians: positive at a
+        convex corner, negative at a concave one.
     primitives : tuple of Primitive
     size : float
         ``sqrt(area)`` of the outline in pixels, the unit of the grammar's distances.
@@ -126,9 +126,17 @@ def turning_angles(polygon) -> np.ndarray:
     return orientation * np.arctan2(cross, dot)
 
 
+def _arc(polygon: np.ndarray):
+    """Return the closed polygon (first vertex repeated) and the arc length at each vertex."""
+    closed = np.vstack([polygon, polygon[:1]])
+    return closed, np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(closed, axis=0).T))])
+
+
 def _along(closed, arc, t):
+    """Points at arc lengths ``t`` (wrapping round), shape ``t.shape + (2,)``."""
     t = np.mod(t, arc[-1])
-    return np.array([np.interp(t, arc, closed[:, 0]), np.interp(t, arc, closed[:, 1])])
+    return np.stack([np.interp(t, arc, closed[:, 0]), np.interp(t, arc, closed[:, 1])],
+                    axis=-1)
 
 
 def corner_turns(polygon, reach: float) -> np.ndarray:
@@ -155,19 +163,10 @@ def corner_turns(polygon, reach: float) -> np.ndarray:
     array([90.,  0., 90., 90., 90.])
     """
     p = np.asarray(polygon, dtype=np.float64).reshape(-1, 2)
-    closed = np.vstack([p, p[:1]])
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(closed, axis=0).T))])
-    total = arc[-1]
-    s = arc[:-1]
-
-    def at(t):
-        t = np.mod(t, total)
-        return np.stack([np.interp(t, arc, closed[:, 0]), np.interp(t, arc, closed[:, 1])],
-                        axis=1)
-
-    r = min(reach, total / 4)
-    incoming = p - at(s - r)
-    outgoing = at(s + r) - p
+    closed, arc = _arc(p)
+    r = min(reach, arc[-1] / 4)
+    incoming = p - _along(closed, arc, arc[:-1] - r)
+    outgoing = _along(closed, arc, arc[:-1] + r) - p
     cross = incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0]
     dot = (incoming * outgoing).sum(axis=1)
     orientation = 1.0 if signed_area(p) > 0 else -1.0
@@ -179,8 +178,7 @@ def _corners(polygon: np.ndarray, turns: np.ndarray, minimum: float, reach: floa
 
     Non-maximum suppression along the outline, so that a cut corner counts once.
     """
-    closed = np.vstack([polygon, polygon[:1]])
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(closed, axis=0).T))])
+    _, arc = _arc(polygon)
     total, s = arc[-1], arc[:-1]
     strength = np.abs(turns)
     keep = []
@@ -245,8 +243,8 @@ def extract_primitives(contour, *, tolerance: float = 0.02, max_bulge: float = 0
 
     Notes
     -----
-    O(N) for the Douglas-Peucker pass on average, O(M^2) for dropping flat vertices of the
-    M-vertex result (M is some tens).
+    O(N) for the Douglas-Peucker pass on average, O(M log M) for the turns and O(M^2)
+    for the corner suppression on the M-vertex result (M is some tens).
 
     Examples
     --------
@@ -293,18 +291,16 @@ def extract_primitives(contour, *, tolerance: float = 0.02, max_bulge: float = 0
         found.append(Primitive(PI, polygon[[i, j]].copy(),
                                float(np.arctan2(normal[1], normal[0])), (i, j),
                                max(conf, 1e-3)))
-    closed = np.vstack([polygon, polygon[:1]])
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(closed, axis=0).T))])
+    closed, arc = _arc(polygon)
     for i in corners:
         if turns[i] > -lam_min:
             continue
-        # the apex points away from the gap: minus the sum of the two chords' outward
-        # normals, the chords taken over the same reach as the turn
+        # the two arms (unit chords over the same reach as the turn) open into the gap;
+        # the apex points the other way
         before = _along(closed, arc, arc[i] - reach) - polygon[i]
         after = _along(closed, arc, arc[i] + reach) - polygon[i]
         apex = before / max(np.hypot(*before), 1e-12) + after / max(np.hypot(*after), 1e-12)
         conf = float(_smoothstep(-turns[i], lam_min, np.radians(170.0)))
         found.append(Primitive(LAMBDA, polygon[[i]].copy(),
                                float(np.arctan2(-apex[1], -apex[0])), (i,), max(conf, 1e-3)))
-    turns = raw
-    return PrimitiveSet(polygon, turns, tuple(found), size)
+    return PrimitiveSet(polygon, raw, tuple(found), size)

@@ -21,7 +21,6 @@ from garment_perception.errors import DatasetError, GarmentPerceptionError
 from garment_perception.geometry.transforms import apply_transform, fit_similarity
 from garment_perception.grammar.parse import (
     ParseParameters,
-    _point_getter,
     _role_kind,
     parse,
     scored_candidates,
@@ -33,6 +32,7 @@ from garment_perception.grammar.rules import (
     from_attribute_space,
     report_grammar,
 )
+from garment_perception.grammar.topdown import _point_getter
 
 __all__ = ["train_grammar", "default_grammar", "load_grammar", "save_grammar",
            "role_points"]
