@@ -1,0 +1,200 @@
+"""Joining classified edge pieces into longer edges and junctions (report section 3.2.1).
+
+The front end finds pieces of edges, each of one direction category. Two pieces of the
+same category are one edge when the upper end of one is near the lower end of the other;
+they meet in a junction when both their upper (or both their lower) ends are near each
+other; and the end of a piece near another piece of a different category makes a
+junction there, splitting that piece. Edges that bend are split where their direction
+category changes, so that every edge of the graph has one category.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge, direction_category
+
+__all__ = ["link_edges", "split_by_direction"]
+
+
+def _upper_first(pts: np.ndarray) -> np.ndarray:
+    return pts if pts[0, 1] <= pts[-1, 1] else pts[::-1]
+
+
+def _point_to_polyline(p: np.ndarray, pts: np.ndarray) -> tuple[float, int, np.ndarray]:
+    """Distance from ``p`` to a polyline, the segment index and the nearest point."""
+    a, b = pts[:-1], pts[1:]
+    ab = b - a
+    t = np.clip(((p - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-12), 0, 1)
+    near = a + t[:, None] * ab
+    d = np.hypot(*(near - p).T)
+    k = int(np.argmin(d))
+    return float(d[k]), k, near[k]
+
+
+def link_edges(pieces, *, join_distance: float = 8.0, tolerance: float = 20.0,
+               grasp_pixel=None) -> EdgeGraph:
+    """Join edge pieces of one direction category each into edges and junctions.
+
+    Parameters
+    ----------
+    pieces : sequence of array_like of shape (K, 2)
+        Polylines ``(x, y)`` in pixels, ``K >= 2`` (e.g. Douglas-Peucker runs of edge
+        pixels of one Hough category).
+    join_distance : float, default 8
+        Pixels: ends (or an end and an edge) closer than this meet.
+    tolerance : float, default 20
+        Degrees, for :func:`~garment_perception.towel.graph.direction_category`.
+    grasp_pixel : array_like of shape (2,), optional
+        Recorded in the graph.
+
+    Returns
+    -------
+    EdgeGraph
+        Every edge of one category; junctions where ends meet (free ends get a junction
+        of degree 1).
+
+    Notes
+    -----
+    O(P^2) in the number of pieces for the joining (P is some tens), O(P^2 K) for the
+    T-junctions.
+
+    Examples
+    --------
+    Two halves of one vertical edge and a horizontal edge ending on it:
+
+    >>> g = link_edges([[[0, 0], [0, 50]], [[0, 52], [1, 100]], [[40, 70], [3, 70]]])
+    >>> sorted(e.category() for e in g.edges), max(j.degree for j in g.junctions)
+    (['horizontal', 'vertical', 'vertical'], 3)
+    """
+    edges = [_upper_first(np.asarray(p, dtype=np.float64).reshape(-1, 2)) for p in pieces]
+    edges = [e for e in edges if len(e) >= 2 and np.hypot(*(e[-1] - e[0])) > 0]
+    cats = [direction_category(e[0], e[-1], tolerance=tolerance) for e in edges]
+    # same category, the upper end of one at the lower end of the other: one edge
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(edges)):
+            for j in range(len(edges)):
+                if i == j or cats[i] != cats[j]:
+                    continue
+                if np.hypot(*(edges[i][-1] - edges[j][0])) <= join_distance:
+                    edges[i] = np.vstack([edges[i], edges[j][1:]])
+                    del edges[j], cats[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    # an end near the inside of another edge of another category: split that edge there
+    split = True
+    while split:
+        split = False
+        for i, e in enumerate(edges):
+            for end in (e[0], e[-1]):
+                for j, other in enumerate(edges):
+                    if j == i or cats[j] == cats[i]:
+                        continue
+                    d, k, near = _point_to_polyline(end, other)
+                    inside = min(np.hypot(*(near - other[0])),
+                                 np.hypot(*(near - other[-1]))) > join_distance
+                    if d <= join_distance and inside:
+                        edges[j] = np.vstack([other[: k + 1], near])
+                        edges.append(np.vstack([near, other[k + 1:]]))
+                        cats.append(cats[j])
+                        split = True
+                        break
+                if split:
+                    break
+            if split:
+                break
+    return _graph_from_polylines(edges, join_distance, grasp_pixel)
+
+
+def _graph_from_polylines(polylines, join_distance: float, grasp_pixel=None) -> EdgeGraph:
+    """Junctions from the polylines' ends, merged (single link) within ``join_distance``."""
+    ends = np.array([p[k] for p in polylines for k in (0, -1)]).reshape(-1, 2)
+    label = np.arange(len(ends))
+    for a in range(len(ends)):
+        for b in range(a + 1, len(ends)):
+            if np.hypot(*(ends[a] - ends[b])) <= join_distance:
+                old, new = label[b], label[a]
+                label[label == old] = new
+    ids = {v: i for i, v in enumerate(dict.fromkeys(label.tolist()))}
+    junction_of = [ids[v] for v in label.tolist()]
+    edges = []
+    for k, p in enumerate(polylines):
+        edges.append(TowelEdge(k, p, (junction_of[2 * k], junction_of[2 * k + 1])))
+    junctions = []
+    for jid in range(len(ids)):
+        members = [m for m, j in enumerate(junction_of) if j == jid]
+        junctions.append(Junction(jid, ends[members].mean(axis=0),
+                                  tuple(m // 2 for m in members)))
+    grasp = None if grasp_pixel is None else np.asarray(grasp_pixel, dtype=np.float64)
+    return EdgeGraph(tuple(edges), tuple(junctions), grasp)
+
+
+def split_by_direction(graph: EdgeGraph, *, tolerance: float = 20.0,
+                       min_length: float = 10.0) -> EdgeGraph:
+    """Split every edge where its direction category changes.
+
+    Parameters
+    ----------
+    graph : EdgeGraph
+        E.g. a ground-truth graph whose hems run round a corner of a layer.
+    tolerance : float
+        Degrees, for the categories.
+    min_length : float
+        Pixels: shorter pieces keep the category of their neighbour (noise in a
+        polyline is not a corner).
+
+    Returns
+    -------
+    EdgeGraph
+        The same junctions plus one (of degree 2) at every split; ``kind`` and ``side``
+        are kept on the pieces.
+
+    Examples
+    --------
+    >>> from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
+    >>> bent = TowelEdge(0, np.array([[0.0, 0.0], [0.0, 80.0], [60.0, 85.0]]), (0, 1))
+    >>> g = EdgeGraph((bent,), (Junction(0, bent.polyline[0], (0,)),
+    ...                         Junction(1, bent.polyline[-1], (0,))))
+    >>> [e.category() for e in split_by_direction(g).edges]
+    ['vertical', 'horizontal']
+    """
+    edges, junctions = [], {j.id: [j.xy, list(j.edges)] for j in graph.junctions}
+    next_junction = max(junctions, default=-1) + 1
+    for e in graph.edges:
+        pts = e.polyline
+        seg = [direction_category(pts[i], pts[i + 1], tolerance=tolerance)
+               if np.hypot(*(pts[i + 1] - pts[i])) > 0 else None for i in range(len(pts) - 1)]
+        lengths = np.hypot(*np.diff(pts, axis=0).T)
+        for i in range(len(seg)):  # short or empty segments take a neighbour's category
+            if seg[i] is None or lengths[i] < min_length:
+                seg[i] = next((seg[k] for k in range(i - 1, -1, -1) if seg[k] is not None),
+                              seg[i])
+        cuts = [i for i in range(1, len(seg)) if seg[i] is not None and seg[i] != seg[i - 1]]
+        if not cuts:
+            edges.append(e)
+            continue
+        bounds = [0, *cuts, len(pts) - 1]
+        start = e.junctions[0]
+        for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+            end = e.junctions[1] if b == len(pts) - 1 else next_junction
+            if end == next_junction:
+                junctions[end] = [pts[b], []]
+                next_junction += 1
+            eid = len(edges) + 100000  # temporary id, renumbered below
+            edges.append(TowelEdge(eid, pts[a:b + 1], (start, end), e.kind, e.side))
+            start = end
+    renumber = {id(e): k for k, e in enumerate(edges)}
+    final = [TowelEdge(renumber[id(e)], e.polyline, e.junctions, e.kind, e.side)
+             for e in edges]
+    attached: dict = {jid: [] for jid in junctions}
+    for e in final:
+        for j in e.junctions:
+            attached[j].append(e.id)
+    return EdgeGraph(tuple(final),
+                     tuple(Junction(jid, np.asarray(xy), tuple(attached[jid]))
+                           for jid, (xy, _) in sorted(junctions.items())),
+                     graph.grasp_pixel, graph.image_size)
