@@ -1,9 +1,11 @@
 """Hanging towel analysis (report section 3): edges, junctions, layers, topology, grasps.
 
-Built so far: the edge-and-junction graph (:mod:`~garment_perception.towel.graph`: JSON
-in and out, direction categories) and the joining of edge pieces into edges and
-junctions (:mod:`~garment_perception.towel.junctions`). Layers, topology and the depth
-front end come next (issue 7).
+Built so far (issue 7, in progress): the edge-and-junction graph
+(:mod:`~garment_perception.towel.graph`: JSON in and out, direction categories), the
+joining of edge pieces into edges and junctions
+(:mod:`~garment_perception.towel.junctions`) and the layer search on a graph
+(:mod:`~garment_perception.towel.layers`). The topology, the depth front end and
+``analyse_towel`` come next.
 """
 
 from garment_perception.towel.graph import (
@@ -18,6 +20,7 @@ from garment_perception.towel.graph import (
     read_edge_graph,
 )
 from garment_perception.towel.junctions import link_edges, split_by_direction
+from garment_perception.towel.layers import Layer, attach_to_grasp, decompose_layers
 
 __all__ = [
     "HORIZONTAL",
@@ -26,7 +29,10 @@ __all__ = [
     "VERTICAL",
     "EdgeGraph",
     "Junction",
+    "Layer",
     "TowelEdge",
+    "attach_to_grasp",
+    "decompose_layers",
     "direction_category",
     "link_edges",
     "read_edge_graph",
