@@ -413,8 +413,9 @@ def _demo_grammar(out: Path) -> None:
                   f"sqrt(area)); picture {out / 'parse.png'}", highlight=False)
 
 
-# the recognition, folding, grammar and live commands register themselves on `app` and `bench_app`
+# the capability commands register themselves on `app` and `bench_app`
 from garment_perception.cli import folding as _folding  # noqa: E402, F401
 from garment_perception.cli import grammar as _grammar  # noqa: E402, F401
 from garment_perception.cli import live as _live  # noqa: E402, F401
 from garment_perception.cli import recognition as _recognition  # noqa: E402, F401
+from garment_perception.cli import towel as _towel  # noqa: E402, F401

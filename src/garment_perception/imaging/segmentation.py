@@ -267,7 +267,13 @@ def clean_mask(mask, *, radius: int = 2, blobs: str = "largest",
         m = cv2.morphologyEx(u8, cv2.MORPH_CLOSE, disc).astype(bool)
     if not m.any():
         raise EmptyMaskError("mask is empty after cleaning")
-    return ndimage.binary_fill_holes(select_component(m, blobs=blobs, min_area=min_area))
+    kept = select_component(m, blobs=blobs, min_area=min_area)
+    # fill the holes inside the component's bounding box only: the same result, and a
+    # few times faster on a camera frame where the garment covers a part of the view
+    ys, xs = np.nonzero(kept.any(axis=1))[0], np.nonzero(kept.any(axis=0))[0]
+    box = (slice(ys[0], ys[-1] + 1), slice(xs[0], xs[-1] + 1))
+    kept[box] = ndimage.binary_fill_holes(kept[box])
+    return kept
 
 
 def garment_outline(shape) -> tuple[Contour, bool | None]:

@@ -21,15 +21,34 @@ def _upper_first(pts: np.ndarray) -> np.ndarray:
     return pts if pts[0, 1] <= pts[-1, 1] else pts[::-1]
 
 
-def _point_to_polyline(p: np.ndarray, pts: np.ndarray) -> tuple[float, int, np.ndarray]:
-    """Distance from ``p`` to a polyline, the segment index and the nearest point."""
-    a, b = pts[:-1], pts[1:]
-    ab = b - a
-    t = np.clip(((p - a) * ab).sum(axis=1) / np.maximum((ab * ab).sum(axis=1), 1e-12), 0, 1)
-    near = a + t[:, None] * ab
-    d = np.hypot(*(near - p).T)
-    k = int(np.argmin(d))
-    return float(d[k]), k, near[k]
+def _first_t_junction(edges: list, cats: list, join_distance: float):
+    """Find the first edge end lying on the inside of an edge of another category.
+
+    Every end against every segment at once: O(E S) in NumPy per call.
+    Returns ``(edge index, segment index, point on it)`` or None.
+    """
+    ends = np.array([e[k] for e in edges for k in (0, -1)])
+    end_cat = np.repeat(np.arange(len(edges)), 2)
+    seg_a = np.vstack([e[:-1] for e in edges])
+    seg_b = np.vstack([e[1:] for e in edges])
+    seg_edge = np.concatenate([np.full(len(e) - 1, i) for i, e in enumerate(edges)])
+    seg_k = np.concatenate([np.arange(len(e) - 1) for e in edges])
+    ab = seg_b - seg_a
+    rel = ends[:, None, :] - seg_a[None, :, :]
+    t = np.clip((rel * ab).sum(axis=2) / np.maximum((ab * ab).sum(axis=1), 1e-12), 0, 1)
+    near = seg_a[None] + t[..., None] * ab[None]
+    d = np.hypot(*(near - ends[:, None, :]).transpose(2, 0, 1))
+    cat = np.array(cats)
+    first = np.array([e[0] for e in edges])[seg_edge]
+    last = np.array([e[-1] for e in edges])[seg_edge]
+    inside = np.minimum(np.hypot(*(near - first[None]).transpose(2, 0, 1)),
+                        np.hypot(*(near - last[None]).transpose(2, 0, 1))) > join_distance
+    ok = (d <= join_distance) & inside & (cat[end_cat][:, None] != cat[seg_edge][None, :])
+    hits = np.argwhere(ok)
+    if not len(hits):
+        return None
+    i, s = hits[0]
+    return int(seg_edge[s]), int(seg_k[s]), near[i, s]
 
 
 def link_edges(pieces, *, join_distance: float = 8.0, tolerance: float = 20.0,
@@ -56,8 +75,8 @@ def link_edges(pieces, *, join_distance: float = 8.0, tolerance: float = 20.0,
 
     Notes
     -----
-    O(P^2) in the number of pieces for the joining (P is some tens), O(P^2 K) for the
-    T-junctions.
+    O(P^3) in the number of pieces for the joining in the worst case (P is some tens),
+    O(P S) in NumPy per T-junction (S segments).
 
     Examples
     --------
@@ -86,27 +105,15 @@ def link_edges(pieces, *, join_distance: float = 8.0, tolerance: float = 20.0,
             if merged:
                 break
     # an end near the inside of another edge of another category: split that edge there
-    split = True
-    while split:
-        split = False
-        for i, e in enumerate(edges):
-            for end in (e[0], e[-1]):
-                for j, other in enumerate(edges):
-                    if j == i or cats[j] == cats[i]:
-                        continue
-                    d, k, near = _point_to_polyline(end, other)
-                    inside = min(np.hypot(*(near - other[0])),
-                                 np.hypot(*(near - other[-1]))) > join_distance
-                    if d <= join_distance and inside:
-                        edges[j] = np.vstack([other[: k + 1], near])
-                        edges.append(np.vstack([near, other[k + 1:]]))
-                        cats.append(cats[j])
-                        split = True
-                        break
-                if split:
-                    break
-            if split:
-                break
+    while True:
+        hit = _first_t_junction(edges, cats, join_distance)
+        if hit is None:
+            break
+        j, k, near = hit
+        other = edges[j]
+        edges[j] = np.vstack([other[: k + 1], near])
+        edges.append(np.vstack([near, other[k + 1:]]))
+        cats.append(cats[j])
     return _graph_from_polylines(edges, join_distance, grasp_pixel)
 
 

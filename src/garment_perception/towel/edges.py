@@ -1,0 +1,222 @@
+"""Depth front end: a hanging towel's edges and folds from one depth image (report 3.2.1).
+
+The towel is the object nearest the camera. Its visible edges are where the depth jumps:
+the silhouette, and inside it the occluding contours where a fold turns the cloth away
+or a hem lies over cloth further back (the near side of each jump is the edge). The edge
+pixels are thinned, a probabilistic Hough transform finds their straight runs, each run
+takes one of the report's four direction categories, edge pixels near runs of one
+category are grouped into connected pieces, each piece becomes a segment, and the
+pieces are joined into edges and junctions
+(:func:`~garment_perception.towel.junctions.link_edges`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from garment_perception.imaging.depth import depth_band_mask, depth_to_metres
+from garment_perception.towel.graph import (
+    HORIZONTAL,
+    LEFT,
+    RIGHT,
+    VERTICAL,
+    EdgeGraph,
+    direction_category,
+)
+from garment_perception.towel.junctions import link_edges
+
+__all__ = ["EdgeParameters", "EdgeDetection", "hough_segments", "depth_edge_pixels",
+           "detect_towel_edges"]
+
+CATEGORIES = (VERTICAL, RIGHT, LEFT, HORIZONTAL)
+
+
+@dataclass(frozen=True)
+class EdgeParameters:
+    """Settings of :func:`detect_towel_edges`.
+
+    Attributes
+    ----------
+    jump : float
+        Metres: a depth step at least this large between neighbouring pixels is an edge.
+    tolerance : float
+        Degrees, for the direction categories.
+    hough_threshold, min_run, max_gap : int
+        :func:`cv2.HoughLinesP`'s votes, shortest run and largest gap, in pixels.
+    min_piece : int
+        Pixels: shorter pieces are noise.
+    join_distance : float
+        Pixels, for :func:`~garment_perception.towel.junctions.link_edges`.
+    """
+
+    jump: float = 0.015
+    tolerance: float = 20.0
+    hough_threshold: int = 12
+    min_run: int = 10
+    max_gap: int = 3
+    min_piece: int = 8
+    join_distance: float = 8.0
+
+
+@dataclass(frozen=True, eq=False)
+class EdgeDetection:
+    """What :func:`detect_towel_edges` found.
+
+    Attributes
+    ----------
+    graph : EdgeGraph
+    mask : ndarray of shape (H, W), bool
+        The towel.
+    edge_pixels : ndarray of shape (H, W), bool
+        Thinned edge pixels (silhouette and depth jumps).
+    categories : ndarray of shape (H, W), int8
+        Per edge pixel, the index into :data:`CATEGORIES` of its Hough run (-1: none).
+    seconds : dict
+        Time per stage.
+    """
+
+    graph: EdgeGraph
+    mask: np.ndarray
+    edge_pixels: np.ndarray
+    categories: np.ndarray
+    seconds: dict = field(default_factory=dict)
+
+
+def hough_segments(edge_pixels, *, threshold: int = 12, min_run: int = 10,
+                   max_gap: int = 3) -> np.ndarray:
+    """Straight runs of edge pixels by the probabilistic Hough transform.
+
+    Parameters
+    ----------
+    edge_pixels : ndarray of shape (H, W), bool or uint8
+    threshold, min_run, max_gap : int
+        As :func:`cv2.HoughLinesP`.
+
+    Returns
+    -------
+    ndarray of shape (N, 4), float64
+        ``x0, y0, x1, y1`` per run; OpenCV 4 returns shape ``(N, 1, 4)`` and OpenCV 5
+        ``(N, 4)`` (or None when there is none): normalised here.
+
+    Examples
+    --------
+    >>> img = np.zeros((50, 50), np.uint8); img[10:40, 25] = 1
+    >>> hough_segments(img).shape[1]
+    4
+    """
+    img = (np.asarray(edge_pixels) > 0).astype(np.uint8) * 255
+    lines = cv2.HoughLinesP(img, 1, np.pi / 180, int(threshold), minLineLength=int(min_run),
+                            maxLineGap=int(max_gap))
+    if lines is None:
+        return np.zeros((0, 4))
+    return np.asarray(lines, dtype=np.float64).reshape(-1, 4)
+
+
+def depth_edge_pixels(depth_m: np.ndarray, mask: np.ndarray, *, jump: float) -> np.ndarray:
+    """Edge pixels of a towel in depth: its silhouette and the near side of depth jumps.
+
+    Parameters
+    ----------
+    depth_m : ndarray of shape (H, W), float32
+        Metres, NaN where invalid.
+    mask : ndarray of shape (H, W), bool
+        The towel.
+    jump : float
+        Metres.
+
+    Returns
+    -------
+    ndarray of shape (H, W), bool
+        One pixel wide. O(HW).
+    """
+    z = depth_m.copy()
+    holes = mask & ~np.isfinite(z)
+    z[~np.isfinite(z)] = 0.0
+    if holes.any():  # fill the towel's missing pixels from around them, not as jumps
+        z = cv2.inpaint(z.astype(np.float32), holes.astype(np.uint8), 3, cv2.INPAINT_NS)
+    far = np.where(mask, z, 1e3).astype(np.float32)  # background: far behind
+    # a pixel is on an edge when a neighbour lies at least `jump` further away
+    behind = np.zeros(mask.shape, bool)
+    for dy, dx in ((0, 1), (1, 0), (0, -1), (-1, 0)):
+        shifted = np.roll(far, (dy, dx), axis=(0, 1))
+        behind |= shifted - far >= jump
+    edges = mask & behind
+    outline = mask & ~cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    thin = cv2.ximgproc.thinning((edges | outline).astype(np.uint8) * 255)
+    return thin > 0
+
+
+def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
+                       params: EdgeParameters | None = None) -> EdgeDetection:
+    """Find a hanging towel's edges and junctions in a depth image.
+
+    Parameters
+    ----------
+    depth : ndarray of shape (H, W)
+        uint16 millimetres (0 invalid) or float metres (NaN invalid).
+    mask : ndarray of shape (H, W), bool, optional
+        The towel; by default the nearest depth band
+        (:func:`~garment_perception.imaging.depth.depth_band_mask`).
+    grasp_pixel : array_like of shape (2,), optional
+        Recorded in the graph.
+    params : EdgeParameters, optional
+
+    Returns
+    -------
+    EdgeDetection
+
+    Raises
+    ------
+    InvalidDepthError
+        If the depth image has no valid pixel, or none in the towel's band.
+    """
+    p = params or EdgeParameters()
+    t0 = time.perf_counter()
+    z = depth_to_metres(depth)
+    m = depth_band_mask(z) if mask is None else np.asarray(mask, dtype=bool)
+    t1 = time.perf_counter()
+    pixels = depth_edge_pixels(z, m, jump=p.jump)
+    t2 = time.perf_counter()
+    runs = hough_segments(pixels, threshold=p.hough_threshold, min_run=p.min_run,
+                          max_gap=p.max_gap)
+    cat_map = np.full(pixels.shape, -1, np.int8)
+    votes = np.zeros((len(CATEGORIES),) + pixels.shape, np.uint8)
+    for x0, y0, x1, y1 in runs:
+        if x0 == x1 and y0 == y1:
+            continue
+        c = CATEGORIES.index(direction_category((x0, y0), (x1, y1), tolerance=p.tolerance))
+        cv2.line(votes[c], (int(x0), int(y0)), (int(x1), int(y1)), 1, 3)
+    ys, xs = np.nonzero(pixels)
+    pv = votes[:, ys, xs]
+    voted = pv.any(axis=0)
+    ys, xs = ys[voted], xs[voted]
+    cat = np.argmax(pv[:, voted], axis=0)
+    cat_map[ys, xs] = cat
+    t3 = time.perf_counter()
+    pieces = []
+    for c in range(len(CATEGORIES)):
+        _, labels = cv2.connectedComponents((cat_map == c).astype(np.uint8), connectivity=8)
+        cy, cx = ys[cat == c], xs[cat == c]
+        lab = labels[cy, cx]
+        order = np.argsort(lab, kind="stable")
+        _, starts = np.unique(lab[order], return_index=True)
+        for part in np.split(np.stack([cx, cy], axis=1)[order].astype(np.float64),
+                             starts[1:]):
+            if len(part) < p.min_piece:
+                continue
+            # the piece's extent along its own main direction
+            centre = part.mean(axis=0)
+            _, _, vt = np.linalg.svd(part - centre, full_matrices=False)
+            t = (part - centre) @ vt[0]
+            pieces.append(np.array([part[np.argmin(t)], part[np.argmax(t)]]))
+    graph = link_edges(pieces, join_distance=p.join_distance, tolerance=p.tolerance,
+                       grasp_pixel=grasp_pixel)
+    t4 = time.perf_counter()
+    return EdgeDetection(graph, m, pixels, cat_map,
+                         {"segmentation": t1 - t0, "edge_pixels": t2 - t1,
+                          "hough": t3 - t2, "pieces_and_junctions": t4 - t3,
+                          "total": t4 - t0})

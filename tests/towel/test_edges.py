@@ -1,0 +1,66 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from garment_perception.bench.towel import edge_agreement, run_edge_benchmark
+from garment_perception.errors import InvalidDepthError
+from garment_perception.imaging import read_image
+from garment_perception.towel import read_edge_graph
+from garment_perception.towel.edges import detect_towel_edges, hough_segments
+
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "sim"
+
+
+def _step_scene():
+    """A flat towel 1 m away with a flap 5 cm in front of its lower right part."""
+    depth = np.zeros((240, 320), np.uint16)
+    depth[40:200, 80:240] = 1000
+    depth[120:200, 160:240] = 950
+    return depth
+
+
+def test_a_flap_in_front_gives_its_edges_and_the_silhouette():
+    found = detect_towel_edges(_step_scene())
+    pts = np.argwhere(found.edge_pixels)
+    assert found.mask[100, 100] and not found.mask[10, 10]
+    # the flap's upper and left borders are depth jumps inside the towel
+    assert np.any((pts[:, 0] == 120) & (pts[:, 1] > 170) & (pts[:, 1] < 230))
+    assert np.any((pts[:, 1] == 160) & (pts[:, 0] > 130) & (pts[:, 0] < 190))
+    cats = {e.category() for e in found.graph.edges}
+    assert {"vertical", "horizontal"} <= cats
+    assert set(found.seconds) >= {"segmentation", "edge_pixels", "hough", "total"}
+
+
+def test_holes_in_the_depth_are_not_edges():
+    depth = _step_scene()
+    rng = np.random.default_rng(0)
+    holes = rng.random(depth.shape) < 0.05
+    depth[holes & (depth > 0)] = 0  # dropped pixels inside the towel
+    clean = detect_towel_edges(_step_scene()).edge_pixels.sum()
+    holed = detect_towel_edges(depth).edge_pixels.sum()
+    assert holed < 1.5 * clean
+
+
+def test_simulated_towels_agree_with_their_ground_truth():
+    for sample in sorted(FIXTURES.glob("towel-*")):
+        truth = read_edge_graph(sample / "edge_graph.json")
+        found = detect_towel_edges(read_image(sample / "depth_mm.png"))
+        recall, precision = edge_agreement([e.polyline for e in found.graph.edges],
+                                           [e.polyline for e in truth.edges])
+        assert recall > 0.6 and precision > 0.5, (sample.name, recall, precision)
+
+
+def test_the_benchmark_reads_a_folder_and_lists_failures(tmp_path):
+    r = run_edge_benchmark(FIXTURES)
+    assert r["n"] == 4 and {"recall", "precision", "ms_per_frame", "ms_per_stage"} <= set(r)
+    assert [f["sample"] for f in r["failures"]] == ["hanging", "lowest-point-shorts-0003"]
+
+
+def test_hough_output_is_always_n_by_4():
+    assert hough_segments(np.zeros((20, 20), np.uint8)).shape == (0, 4)
+
+
+def test_no_towel_in_view_is_a_clear_error():
+    with pytest.raises(InvalidDepthError):
+        detect_towel_edges(np.zeros((30, 30), np.uint16))
