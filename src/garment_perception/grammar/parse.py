@@ -413,13 +413,12 @@ def _candidates(grammar: Grammar, gtype, configs: dict) -> list:
             found.append((b, cfg, False, len(roles)))
     # top-down: a fold makes a new straight edge where a limb ends, so every complete
     # parse is also read with one of its Pis left out, as if that Pi were the fold
-    kinds = dict(grammar.terminals)
     for b, cfg, complete, n in list(found):
         if not complete:
             continue
         for role in b:
             key = tuple(sorted((r, i) for r, i in b.items() if r != role))
-            if key in seen or _role_kind(grammar, gtype.symbol, role, kinds) != PI:
+            if key in seen or grammar.role_kind(gtype.symbol, role) != PI:
                 continue
             seen.add(key)
             found.append((dict(key), cfg, False, n))
@@ -427,20 +426,6 @@ def _candidates(grammar: Grammar, gtype, configs: dict) -> list:
     for symbol in gtype.variants:
         found += [(cfg.roles, cfg, False, len(roles)) for cfg in configs.get(symbol, [])]
     return found
-
-
-def _role_kind(grammar: Grammar, symbol: str, role: str, kinds: dict) -> str:
-    """Return the primitive kind a role of a symbol binds."""
-    if symbol in kinds:
-        return kinds[symbol]
-    rule = grammar.rule(symbol)
-    if isinstance(rule, OrRule):
-        return _role_kind(grammar, rule.alternatives[0], role, kinds)
-    for child, renaming in rule.children:
-        for child_role, r in renaming:
-            if r == role:
-                return _role_kind(grammar, child, child_role, kinds)
-    raise KeyError(role)
 
 
 def _missing(binding: dict, values: dict, n_roles: int, gtype) -> float:

@@ -210,6 +210,20 @@ class Grammar:
         r = self.rule(symbol)
         return r.roles if isinstance(r, AndRule) else self.roles(r.alternatives[0])
 
+    def role_kind(self, symbol: str, role: str) -> str:
+        """Return the primitive kind (``"pi"`` or ``"lambda"``) a role of a symbol binds."""
+        kinds = dict(self.terminals)
+        if symbol in kinds:
+            return kinds[symbol]
+        rule = self.rule(symbol)
+        if isinstance(rule, OrRule):
+            return self.role_kind(rule.alternatives[0], role)
+        for child, renaming in rule.children:
+            for child_role, r in renaming:
+                if r == role:
+                    return self.role_kind(child, child_role)
+        raise KeyError(f"symbol {symbol!r} has no role {role!r}")
+
     def with_learned(self, learned: dict) -> Grammar:
         """Return the same grammar with ``learned`` as what it learnt."""
         return Grammar(self.terminals, self.rules, self.types, learned)

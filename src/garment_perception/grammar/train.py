@@ -21,7 +21,6 @@ from garment_perception.errors import DatasetError, GarmentPerceptionError
 from garment_perception.geometry.transforms import apply_transform, fit_similarity
 from garment_perception.grammar.parse import (
     ParseParameters,
-    _role_kind,
     parse,
     scored_candidates,
 )
@@ -41,19 +40,18 @@ __all__ = ["train_grammar", "default_grammar", "load_grammar", "save_grammar",
 #: range (in :func:`~garment_perception.grammar.rules.attribute_space`).
 RANGE_QUANTILES = (0.02, 0.98)
 RANGE_MARGIN = 0.1
-#: Nearest-neighbour scale (log units) of an attribute too few training parses had.
+#: Nearest-neighbour scale (attribute space) of an attribute too few parses had.
 DEFAULT_SCALE = 0.3
-#: The smallest nearest-neighbour scale (log units): garments vary by 20 % at least.
+#: The smallest nearest-neighbour scale (attribute space): garments vary by 20 % or more.
 MIN_SCALE = 0.2
 
 
 def role_points(grammar: Grammar, gtype) -> list[str]:
     """Name the points of a type's mean shape: each Pi's two corners, each Lambda's apex."""
     names = []
-    kinds = dict(grammar.terminals)
     for role in grammar.roles(gtype.symbol):
-        kind = _role_kind(grammar, gtype.symbol, role, kinds)
-        names += [role + ".left", role + ".right"] if kind == PI else [role]
+        pi = grammar.role_kind(gtype.symbol, role) == PI
+        names += [role + ".left", role + ".right"] if pi else [role]
     return names
 
 
