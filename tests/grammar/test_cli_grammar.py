@@ -60,10 +60,13 @@ def test_parse_prints_json_and_draws(garments, grammar_file, tmp_path):
 
 def test_bench_grammar_writes_the_promised_keys(garments, grammar_file, tmp_path):
     out = tmp_path / "bench.json"
+    picture = tmp_path / "confusion.png"
     r = runner.invoke(app, ["bench", "grammar", "--data", str(garments), "--split", "",
                             "--label-column", "label", "--grammar", str(grammar_file),
-                            *ANY, "--jobs", "1", "--json", str(out)])
+                            *ANY, "--jobs", "1", "--json", str(out),
+                            "--confusion", str(picture)])
     assert r.exit_code == 0, r.output
+    assert cv2.imread(str(picture)) is not None
     doc = json.loads(out.read_text())
     assert {"accuracy", "trousers_vs_tops_accuracy", "per_class_recall", "confusion",
             "n_images", "ms_per_image"} <= set(doc)

@@ -116,6 +116,7 @@ def bench_grammar(
                                "review.csv) instead of segmenting."),
     jobs: int = typer.Option(None, help="Worker processes for segmentation."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
+    confusion: Path = typer.Option(None, help="Draw the confusion matrix here (PNG)."),
 ):
     """Photo to type with the grammar, beside the IDSC classifier on the same outlines."""
     from garment_perception.bench._parallel import default_jobs
@@ -140,6 +141,14 @@ def bench_grammar(
                   f"complete parses {100 * r['complete_share']:.0f}%; "
                   f"{r['ms_per_image']:.1f} ms per image", highlight=False)
     _write_json(json_out, r)
+    if confusion is not None:
+        from garment_perception.draw import draw_confusion, save_image
+
+        rows = list(r["confusion"])
+        cols = rows + sorted({a for row in r["confusion"].values() for a in row} - set(rows))
+        matrix = [[r["confusion"][t].get(a, 0) for a in cols] for t in rows]
+        save_image(confusion, draw_confusion(matrix, cols, title=f"grammar, {ranges} ranges"))
+        console.print(f"wrote {confusion}")
 
 
 @bench_app.command("grammar-ctu")
