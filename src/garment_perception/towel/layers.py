@@ -124,7 +124,9 @@ def _sides(graph: EdgeGraph, corner: float) -> dict:
     A junction with exactly two edges that meet at less than ``corner`` radians of turn
     is a point along one side (a curved hem cut where its direction category changed),
     not a corner of a layer. Returns ``{junction: {junction: (edge ids, ...)}}`` over
-    the remaining (corner) junctions.
+    the remaining (corner) junctions. Where several chains join the same two corners (a
+    hem and a fold between the same points) only the first is kept: a known limit of
+    this first version of the layer search.
     """
     ends: dict = {}
     for e in graph.edges:
