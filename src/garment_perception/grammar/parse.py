@@ -82,7 +82,7 @@ class ParseParameters:
     ranges: str = "learned"
     range_weight: float = 2.0
     confidence_weight: float = 0.5
-    missing_weight: float = 1.5
+    missing_weight: float = 2.0
     max_cost: float | None = None
     neighbours: int = 5
     max_configurations: int = 300
