@@ -158,7 +158,8 @@ def split_by_direction(graph: EdgeGraph, *, tolerance: float = 20.0,
     -------
     EdgeGraph
         The same junctions plus one (of degree 2) at every split; ``kind`` and ``side``
-        are kept on the pieces.
+        are kept on the pieces; a junction lists the edges that end at it (a T-junction's
+        passing edge is dropped from its list).
 
     Examples
     --------
@@ -169,39 +170,35 @@ def split_by_direction(graph: EdgeGraph, *, tolerance: float = 20.0,
     >>> [e.category() for e in split_by_direction(g).edges]
     ['vertical', 'horizontal']
     """
-    edges, junctions = [], {j.id: [j.xy, list(j.edges)] for j in graph.junctions}
+    pieces = []  # (polyline, (start, end), kind, side)
+    junctions = {j.id: j.xy for j in graph.junctions}
     next_junction = max(junctions, default=-1) + 1
     for e in graph.edges:
         pts = e.polyline
-        seg = [direction_category(pts[i], pts[i + 1], tolerance=tolerance)
-               if np.hypot(*(pts[i + 1] - pts[i])) > 0 else None for i in range(len(pts) - 1)]
         lengths = np.hypot(*np.diff(pts, axis=0).T)
+        seg = [direction_category(pts[i], pts[i + 1], tolerance=tolerance)
+               if lengths[i] > 0 else None for i in range(len(pts) - 1)]
         for i in range(len(seg)):  # short or empty segments take a neighbour's category
             if seg[i] is None or lengths[i] < min_length:
                 seg[i] = next((seg[k] for k in range(i - 1, -1, -1) if seg[k] is not None),
                               seg[i])
         cuts = [i for i in range(1, len(seg)) if seg[i] is not None and seg[i] != seg[i - 1]]
-        if not cuts:
-            edges.append(e)
-            continue
         bounds = [0, *cuts, len(pts) - 1]
         start = e.junctions[0]
         for a, b in zip(bounds[:-1], bounds[1:], strict=True):
-            end = e.junctions[1] if b == len(pts) - 1 else next_junction
-            if end == next_junction:
-                junctions[end] = [pts[b], []]
-                next_junction += 1
-            eid = len(edges) + 100000  # temporary id, renumbered below
-            edges.append(TowelEdge(eid, pts[a:b + 1], (start, end), e.kind, e.side))
+            if b == len(pts) - 1:
+                end = e.junctions[1]
+            else:
+                end, next_junction = next_junction, next_junction + 1
+                junctions[end] = pts[b]
+            pieces.append((pts[a:b + 1], (start, end), e.kind, e.side))
             start = end
-    renumber = {id(e): k for k, e in enumerate(edges)}
-    final = [TowelEdge(renumber[id(e)], e.polyline, e.junctions, e.kind, e.side)
-             for e in edges]
+    edges = tuple(TowelEdge(k, p, ends, kind, side)
+                  for k, (p, ends, kind, side) in enumerate(pieces))
     attached: dict = {jid: [] for jid in junctions}
-    for e in final:
+    for e in edges:
         for j in e.junctions:
             attached[j].append(e.id)
-    return EdgeGraph(tuple(final),
-                     tuple(Junction(jid, np.asarray(xy), tuple(attached[jid]))
-                           for jid, (xy, _) in sorted(junctions.items())),
+    return EdgeGraph(edges, tuple(Junction(jid, np.asarray(xy), tuple(attached[jid]))
+                                  for jid, xy in sorted(junctions.items())),
                      graph.grasp_pixel, graph.image_size)

@@ -202,12 +202,12 @@ def decompose_layers(graph: EdgeGraph, *, corner_angle: float = 35.0) -> list[La
     """
     xy = {j.id: j.xy for j in graph.junctions}
     links = _sides(graph, np.radians(corner_angle))
-    by_id = {j: None for j in links}
-    uses = {j: 0 for j in by_id}
-    capacity = {j: max(len(links[j]) - 1, 0) for j in by_id}
+    uses = {j: 0 for j in links}
+    # a junction with N sides takes part in at most N - 1 layers
+    capacity = {j: max(len(links[j]) - 1, 0) for j in links}
     layers: list[Layer] = []
     seen: set = set()
-    for low in sorted(by_id, key=lambda j: -xy[j][1]):  # lowest first
+    for low in sorted(links, key=lambda j: -xy[j][1]):  # lowest first
         if uses[low] >= capacity[low]:
             continue
         # the edges leaving upwards (a level neighbour counts: a fold across the towel)
