@@ -8,6 +8,7 @@ from typer.testing import CliRunner
 from garment_perception.cli.main import app
 from garment_perception.datasets.synthetic import synthetic_shape, write_synthetic_dataset
 
+from tests.cli_checks import one_line_error
 from tests.shapes import disc_mask
 
 runner = CliRunner()
@@ -19,14 +20,6 @@ def shapes(tmp_path):
     write_synthetic_dataset(folder, per_class=3, seed=1, size=96,
                             kinds=("tshirt", "trousers", "towel"))
     return folder
-
-
-def one_line_error(result):
-    assert result.exit_code == 1
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:")
-    assert "Traceback" not in result.output
-    return lines[0]
 
 
 def test_match_prints_a_cost_and_draws_a_picture(shapes, tmp_path):

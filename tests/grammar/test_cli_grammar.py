@@ -9,6 +9,8 @@ from garment_perception.cli.main import app
 from garment_perception.datasets.synthetic import write_synthetic_dataset
 from garment_perception.grammar import load_grammar
 
+from tests.cli_checks import one_line_error
+
 runner = CliRunner()
 KINDS = ("trousers", "tshirt", "longsleeve")
 ANY = ["--orientation", "any"]
@@ -28,13 +30,6 @@ def grammar_file(garments, tmp_path_factory):
                             "--split", "", "--label-column", "label", "--jobs", "1", *ANY])
     assert r.exit_code == 0, r.output
     return out
-
-
-def _one_line_error(result):
-    assert result.exit_code == 1, result.output
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:")
-    return lines[0]
 
 
 def test_training_writes_a_grammar_with_learned_ranges(grammar_file):
@@ -77,9 +72,9 @@ def test_bench_grammar_writes_the_promised_keys(garments, grammar_file, tmp_path
 def test_bad_files_give_one_line(tmp_path, grammar_file):
     broken = tmp_path / "broken.png"
     broken.write_bytes(b"\x89PNG\r\n\x1a\n not really")
-    assert "broken.png" in _one_line_error(runner.invoke(app, ["parse", str(broken)]))
+    assert "broken.png" in one_line_error(runner.invoke(app, ["parse", str(broken)]))
     blank = tmp_path / "blank.png"
     cv2.imwrite(str(blank), np.zeros((50, 50), np.uint8))
-    _one_line_error(runner.invoke(app, ["parse", str(blank), "--mask", str(blank)]))
-    _one_line_error(runner.invoke(app, ["parse", str(blank), "--grammar",
+    one_line_error(runner.invoke(app, ["parse", str(blank), "--mask", str(blank)]))
+    one_line_error(runner.invoke(app, ["parse", str(blank), "--grammar",
                                         str(tmp_path / "missing.json")]))

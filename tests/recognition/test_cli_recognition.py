@@ -8,6 +8,8 @@ from typer.testing import CliRunner
 from garment_perception.cli.main import app
 from garment_perception.datasets.synthetic import write_synthetic_dataset
 
+from tests.cli_checks import one_line_error
+
 runner = CliRunner()
 KINDS = ("tshirt", "trousers", "skirt")
 
@@ -27,13 +29,6 @@ def prototypes(garments, tmp_path_factory):
                             "--sheet", str(out.with_suffix(".png"))])
     assert r.exit_code == 0, r.output
     return out
-
-
-def one_line_error(result):
-    assert result.exit_code == 1, result.output
-    lines = result.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:")
-    return lines[0]
 
 
 def test_prototypes_are_built_shown_and_drawn(prototypes):

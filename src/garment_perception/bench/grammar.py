@@ -82,26 +82,24 @@ def run_grammar_benchmark(folder, grammar: Grammar, *, split: str | None = "vali
     confusion: dict = {}
     right = binary_right = binary_strict = binary_n = complete = 0
     seconds = []
-    answers = []
     for contour, label in zip(data["contours"], labels, strict=True):
         row = confusion.setdefault(label, Counter())
         if contour is None:
             row["failed"] += 1
-            answers.append(None)
             binary_n += label in BINARY_TYPES
             continue
         t0 = time.perf_counter()
         result = parse(contour, grammar, params=params)
         seconds.append(time.perf_counter() - t0)
-        answers.append(result.type)
         row[result.type] += 1
         right += result.type == label
         complete += result.complete
         if label in BINARY_TYPES:
             binary_n += 1
             two = parse(contour, grammar, types=BINARY_TYPES, params=forced)
-            binary_right += _binary_right(two, label)
-            binary_strict += _binary_right(two, label) and two.fit <= limit
+            right_kind = _binary_right(two, label)
+            binary_right += right_kind
+            binary_strict += right_kind and two.fit <= limit
     n = len(labels)
     out = {
         "accuracy": right / n if n else 0.0,

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -183,11 +184,11 @@ class EdgeGraph:
         """Return the junction with id ``i``."""
         return self._junctions_by_id[i]
 
-    @property
+    @cached_property
     def _edges_by_id(self) -> dict:
         return {e.id: e for e in self.edges}
 
-    @property
+    @cached_property
     def _junctions_by_id(self) -> dict:
         return {j.id: j for j in self.junctions}
 
