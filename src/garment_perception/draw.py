@@ -352,3 +352,99 @@ def _fit(points, size, x0):
 
 def _fixed(pts):
     return np.round(np.atleast_2d(pts) * 16).astype(np.int32).reshape(-1, 1, 2)
+
+
+_CATEGORY_COLOURS = {"vertical": (230, 50, 50), "right": (40, 200, 40),
+                     "left": (60, 110, 255), "horizontal": (240, 210, 0)}
+_SIDE_COLOURS = {"upper": (255, 140, 0), "side_at_grasp": (0, 200, 200),
+                 "lower": (230, 40, 230), "side_at_lowest": (140, 230, 60),
+                 "fold": (170, 170, 170)}
+
+
+def draw_towel(depth, analysis, *, panel: int = 260):
+    """Draw a hanging-towel analysis: edges, layers, sides, corners and the unfolded towel.
+
+    Parameters
+    ----------
+    depth : ndarray of shape (H, W)
+        The depth image (millimetres or metres), or None to draw on black.
+    analysis : garment_perception.towel.TowelAnalysis
+    panel : int
+        Width in pixels of the unfolded-towel panel.
+
+    Returns
+    -------
+    ndarray of shape (H, 2 W + panel, 3), uint8
+        Left: the depth with the edges by direction category (vertical red, right-
+        inclined green, left-inclined blue, horizontal yellow), junctions white and the
+        layers filled. Middle: the edges by towel side in the best configuration (folds
+        grey), the grasp point (white ring), the lowest point, candidate corners (small
+        rings) and the first grasp proposal (large cross). Right: the unfolded towel,
+        its sides coloured the same way, with the grasp corner, the lowest corner and
+        the corner the first proposal leads to.
+    """
+    from garment_perception.live.loop import colourise_depth
+
+    topo = analysis.topology
+    g = topo.graph
+    if depth is None:
+        w, h = g.image_size or (640, 480)
+        base = np.zeros((h, w, 3), np.uint8)
+    else:
+        base = colourise_depth(depth) // 2
+    h = base.shape[0]
+    width = max(1, round(max(base.shape[:2]) / 320))
+    left, middle = base.copy(), base.copy()
+    fill = left.copy()
+    for k, layer in enumerate(topo.layers):
+        colour = (200, 200, 255) if k == topo.diagonal else (255, 255, 200)
+        cv2.fillPoly(fill, [_fixed(layer.polygon(g))], colour, cv2.LINE_AA, shift=4)
+    left = cv2.addWeighted(left, 0.6, fill, 0.4, 0)
+    sides = analysis.edge_sides
+    for e in g.edges:
+        cv2.polylines(left, [_fixed(e.polyline)], False, _CATEGORY_COLOURS[e.category()],
+                      width, cv2.LINE_AA, shift=4)
+        side = sides.get(e.id)
+        cv2.polylines(middle, [_fixed(e.polyline)], False,
+                      _SIDE_COLOURS.get(side, (90, 90, 90)), width * (3 if side else 1),
+                      cv2.LINE_AA, shift=4)
+    for j in g.junctions:
+        cv2.circle(left, tuple(_fixed(j.xy)[0, 0]), 16 * 2 * width, (255, 255, 255), -1,
+                   cv2.LINE_AA, shift=4)
+    for c in analysis.corners:
+        r = 16 * (6 if c.name in ("grasp", "lowest") else 3) * width
+        cv2.circle(middle, tuple(_fixed(c.pixel)[0, 0]), r, (255, 255, 255), width,
+                   cv2.LINE_AA, shift=4)
+    if analysis.proposals:
+        x, y = np.round(analysis.proposals[0].pixel).astype(int)
+        cv2.drawMarker(middle, (int(x), int(y)), (255, 255, 0), cv2.MARKER_CROSS,
+                       14 * width, 2 * width)
+    side_panel = np.full((h, panel, 3), 250, np.uint8)
+    # the unfolded towel: G top left, L bottom right; the lower side's half below
+    m, s = 30, panel - 60
+    G, N1, L, N2 = (np.array(p, float) for p in
+                    ([m, m], [m + s, m], [m + s, m + 0.7 * s], [m, m + 0.7 * s]))
+    for (a, b), name in (((G, N1), "upper"), ((N1, L), "side_at_lowest"),
+                         ((L, N2), "lower"), ((N2, G), "side_at_grasp")):
+        seen = name in sides.values()
+        cv2.line(side_panel, tuple(a.astype(int)), tuple(b.astype(int)),
+                 _SIDE_COLOURS[name] if seen else (210, 210, 210), 4 if seen else 1,
+                 cv2.LINE_AA)
+    cv2.line(side_panel, tuple(G.astype(int)), tuple(L.astype(int)), (120, 120, 120), 1,
+             cv2.LINE_AA)
+    target = analysis.proposals[0].target if analysis.proposals else ""
+    for p, label in ((G, "G held"), (L, "L lowest"), (N1, "N1"), (N2, "N2")):
+        hit = (label == "N2" and "lower" in target) or \
+            (label == "N1" and "side_at_lowest" in target)
+        cv2.circle(side_panel, tuple(p.astype(int)), 7 if hit else 4,
+                   (200, 0, 0) if hit else (60, 60, 60), -1, cv2.LINE_AA)
+        cv2.putText(side_panel, label, (int(p[0]) - 12, int(p[1]) + (-10 if p[1] < 60 else 22)),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.4, (30, 30, 30), 1, cv2.LINE_AA)
+    lines = [f"layers: {len(topo.layers)}", f"configurations: {len(topo.configurations)}",
+             f"ties: {topo.ties}", f"lower side on the image {topo.best.lower_on}", ""]
+    lines += [f"{i + 1}. {p.kind}: {p.action}"[:40] for i, p in enumerate(analysis.proposals[:3])]
+    lines += [w[:40] for w in analysis.warnings]
+    for i, text in enumerate(lines):
+        cv2.putText(side_panel, text, (8, int(m + 0.7 * s) + 50 + 16 * i),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.38, (30, 30, 30), 1, cv2.LINE_AA)
+    return np.hstack([left, middle, side_panel])

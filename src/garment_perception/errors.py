@@ -14,6 +14,7 @@ __all__ = [
     "DegenerateContourError",
     "InvalidDepthError",
     "DatasetError",
+    "TowelTopologyError",
     "MissingDependencyError",
     "SimulationError",
 ]
@@ -53,6 +54,13 @@ class InvalidDepthError(GarmentPerceptionError, ValueError):
 
 class DatasetError(GarmentPerceptionError, ValueError):
     """A dataset folder or its ``manifest.csv`` is missing or malformed."""
+
+
+class TowelTopologyError(GarmentPerceptionError, ValueError):
+    """A hanging towel's edges cannot be read as a towel.
+
+    For example no edge reaches the grasp point, or nothing hangs below it.
+    """
 
 
 class MissingDependencyError(GarmentPerceptionError, ImportError):

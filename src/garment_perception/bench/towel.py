@@ -10,6 +10,7 @@ measured stage by stage.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -19,8 +20,16 @@ from garment_perception.errors import GarmentPerceptionError
 from garment_perception.imaging import read_image
 from garment_perception.towel.edges import EdgeParameters, detect_towel_edges
 from garment_perception.towel.graph import read_edge_graph
+from garment_perception.towel.topology import (
+    FOLD,
+    LOWER,
+    SIDE_AT_GRASP,
+    SIDE_AT_LOWEST,
+    UPPER,
+)
 
-__all__ = ["sample_polylines", "edge_agreement", "run_edge_benchmark"]
+__all__ = ["sample_polylines", "edge_agreement", "run_edge_benchmark", "side_names",
+           "neighbour_corners", "score_towel", "run_towel_benchmark"]
 
 
 def sample_polylines(polylines, step: float = 2.0) -> np.ndarray:
@@ -106,4 +115,201 @@ def run_edge_benchmark(folder, *, noisy: bool = False, tolerance: float = 5.0,
         if timings else 0.0,
         "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},
         "per_towel": rows, "failures": failures,
+    }
+
+
+# --- topology, corners and grasps -------------------------------------------------------
+
+def side_names(meta: dict) -> dict | None:
+    """Name the simulator's sides (``u0``, ``u1``, ``v0``, ``v1``) as towel sides.
+
+    Relative to the corner held last (``meta["steps"][-1]["uv"]``): at the grasp corner
+    the shorter side is the upper one and the other the side at the grasp point; at the
+    opposite corner the shorter is the lower side and the other the side at the lowest
+    point. None if the towel is not held by a corner.
+    """
+    ug, vg = meta["steps"][-1]["uv"]
+    if ug not in (0.0, 1.0) or vg not in (0.0, 1.0):
+        return None
+    width, height = meta["params"]["width"], meta["params"]["height"]
+    u_short = height <= width  # the u = const sides run along v, which spans height
+    names = {}
+    for side in ("u0", "u1", "v0", "v1"):
+        axis, value = side[0], int(side[1])
+        at_grasp = value == (ug if axis == "u" else vg)
+        short = (axis == "u") == u_short
+        names[side] = (UPPER if short else SIDE_AT_GRASP) if at_grasp \
+            else (LOWER if short else SIDE_AT_LOWEST)
+    return names
+
+
+def neighbour_corners(meta: dict) -> list:
+    """Return the two corners next to the held one: ``[(pixel, camera xyz, visible)]``."""
+    ug, vg = meta["steps"][-1]["uv"]
+    T = np.asarray(meta["camera"]["camera_from_world"], dtype=np.float64)
+    out = []
+    for mark in meta["landmarks"].values():
+        if mark["uv"] in ([1.0 - ug, vg], [ug, 1.0 - vg]):
+            xyz = T[:3, :3] @ np.asarray(mark["xyz"]) + T[:3, 3]
+            out.append((np.asarray(mark["pixel"]), xyz, bool(mark["visible"])))
+    return out
+
+
+class _TruthLabels:
+    """Ground-truth side (or fold) of any image point: that of the nearest true edge."""
+
+    def __init__(self, truth, names: dict, tolerance: float):
+        pts, labels = [], []
+        for e in truth.edges:
+            p = sample_polylines([e.polyline])
+            pts.append(p)
+            labels += [names.get(e.side, FOLD) if e.kind == "hem" else FOLD] * len(p)
+        self.tree = cKDTree(np.vstack(pts))
+        self.labels = np.array(labels)
+        self.tolerance = tolerance
+
+    def chain(self, graph, chain) -> str:
+        """Return the majority label of a chain's points.
+
+        ``"none"`` if most lie farther than the tolerance from every true edge.
+        """
+        p = sample_polylines([graph.edge(e).polyline for e in chain.edges])
+        d, i = self.tree.query(p)
+        lab = np.where(d <= self.tolerance, self.labels[i], "none")
+        values, counts = np.unique(lab, return_counts=True)
+        return str(values[np.argmax(counts)])
+
+
+def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
+                reach_m: float = 0.05) -> dict:
+    """Score one analysis against the simulator's truth.
+
+    Returns
+    -------
+    dict
+        ``topology_correct`` (every outline side at the lowest point named as its true
+        side), ``grasp_chains`` / ``grasp_chains_correct`` (chains at the grasp point
+        named right: upper, side at the grasp point or fold), ``strict_correct`` (both),
+        ``ties``, ``corner_errors_px`` / ``corner_errors_m`` (each true visible neighbour
+        corner to the nearest found one), ``grasp_success`` (the first proposal within
+        ``reach_m`` of a true neighbouring corner, in 3D) and ``proposal_kind``.
+    """
+    names = side_names(meta)
+    labels = _TruthLabels(truth, names, tolerance)
+    topo = analysis.topology
+    best = topo.best.edge_sides
+    outer = [c for c in topo.chains_at_lowest if c.outer]
+    at_lowest = [labels.chain(topo.graph, c) == best.get(c.edges[0]) for c in outer]
+    at_grasp = [labels.chain(topo.graph, c) == best.get(c.edges[0])
+                for c in topo.chains_at_grasp]
+    K = np.asarray(meta["camera"]["K"], dtype=np.float64)
+    truth_corners = neighbour_corners(meta)
+    found = [c for c in analysis.corners if c.name not in ("grasp", "lowest")]
+    err_px, err_m = [], []
+    for pixel, xyz, visible in truth_corners:
+        if not visible or not found:
+            continue
+        near = min(found, key=lambda c: np.hypot(*(c.pixel - pixel)))
+        err_px.append(float(np.hypot(*(near.pixel - pixel))))
+        p3 = _point_of(near.pixel, depth_m, K)
+        if p3 is not None:
+            err_m.append(float(np.linalg.norm(p3 - xyz)))
+    success = False
+    if analysis.proposals:
+        first = analysis.proposals[0]
+        p3 = first.point if first.point is not None else _point_of(first.pixel, depth_m, K)
+        success = p3 is not None and min(
+            float(np.linalg.norm(p3 - xyz)) for _, xyz, _ in truth_corners) <= reach_m
+    return {"topology_correct": bool(outer) and all(at_lowest),
+            "grasp_chains": len(at_grasp), "grasp_chains_correct": int(sum(at_grasp)),
+            "strict_correct": bool(outer) and all(at_lowest) and all(at_grasp),
+            "ties": topo.ties, "layers": len(topo.layers),
+            "corner_errors_px": err_px, "corner_errors_m": err_m,
+            "grasp_success": bool(success),
+            "proposal_kind": analysis.proposals[0].kind if analysis.proposals else None}
+
+
+def _point_of(pixel, depth_m, K):
+    from garment_perception.towel.grasp import _point
+
+    return _point(pixel, depth_m, K, None)
+
+
+def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False,
+                        tolerance: float = 5.0, params=None) -> dict:
+    """Run the whole towel analysis on a folder of simulated hanging towels.
+
+    Parameters
+    ----------
+    folder : str or path-like
+        ``garment simulate dataset --kind towel`` output.
+    from_graph : bool
+        Start from the simulator's edge graph (the report's protocol: edges and
+        junctions given) instead of the depth image.
+    noisy : bool
+        Depth through the sensor-noise model (ignored with ``from_graph``).
+    tolerance : float
+        Pixels: a found edge takes the side of the true edge this close.
+    params : TopologyParameters, optional
+
+    Returns
+    -------
+    dict
+        ``n``, ``topology_correct`` (count), ``topology_rate``, ``ties``,
+        ``strict_correct``, ``grasp_chain_rate``, ``corner_error_px`` and
+        ``corner_error_cm`` (medians), ``corners_found`` (share of visible true
+        neighbour corners within 15 px of a found one), ``grasp_success_rate``,
+        ``ms_per_frame`` (median), ``ms_per_stage``, ``per_towel``, ``skipped`` (not
+        held by a corner) and ``failures``.
+    """
+    from garment_perception.imaging.depth import depth_to_metres
+    from garment_perception.towel.analysis import analyse_edge_graph, analyse_towel
+
+    rows, failures, skipped, timings = [], [], [], []
+    for sample in sorted(p for p in Path(folder).iterdir() if p.is_dir()):
+        try:
+            meta = json.loads((sample / "meta.json").read_text(encoding="utf-8"))
+            if meta.get("garment") != "towel":
+                skipped.append({"sample": sample.name, "reason": "not a towel"})
+                continue
+            if side_names(meta) is None:
+                skipped.append({"sample": sample.name, "reason": "not held by a corner"})
+                continue
+            truth = read_edge_graph(sample / "edge_graph.json")
+            K = np.asarray(meta["camera"]["K"], dtype=np.float64)
+            exact = depth_to_metres(read_image(sample / "depth_mm.png"))
+            if from_graph:
+                analysis = analyse_edge_graph(truth, depth=exact, K=K, params=params)
+                depth_m = exact
+            else:
+                name = "depth_noisy_mm.png" if noisy else "depth_mm.png"
+                depth_m = exact if not noisy else depth_to_metres(read_image(sample / name))
+                analysis = analyse_towel(depth_m, K, truth.grasp_pixel, params=params)
+        except (GarmentPerceptionError, OSError, ValueError) as exc:
+            failures.append({"sample": sample.name, "error": str(exc)})
+            continue
+        row = score_towel(analysis, truth, meta, exact, tolerance=tolerance)
+        rows.append({"sample": sample.name, **row})
+        timings.append(analysis.seconds)
+    n = len(rows)
+    px = [e for r in rows for e in r["corner_errors_px"]]
+    cm = [100 * e for r in rows for e in r["corner_errors_m"]]
+    chains = sum(r["grasp_chains"] for r in rows)
+    stages = list(timings[0]) if timings else []
+    return {
+        "n": n, "from_graph": from_graph, "noisy": noisy and not from_graph,
+        "topology_correct": sum(r["topology_correct"] for r in rows),
+        "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
+        "ties": sum(r["ties"] > 0 for r in rows),
+        "strict_correct": sum(r["strict_correct"] for r in rows),
+        "grasp_chain_rate": sum(r["grasp_chains_correct"] for r in rows) / chains
+        if chains else 0.0,
+        "corner_error_px": float(np.median(px)) if px else None,
+        "corner_error_cm": float(np.median(cm)) if cm else None,
+        "corners_found": float(np.mean([e <= 15 for e in px])) if px else 0.0,
+        "grasp_success_rate": sum(r["grasp_success"] for r in rows) / n if n else 0.0,
+        "ms_per_frame": 1000 * float(np.median([t["total"] for t in timings]))
+        if timings else 0.0,
+        "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},
+        "per_towel": rows, "skipped": skipped, "failures": failures,
     }

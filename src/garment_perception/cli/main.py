@@ -250,6 +250,7 @@ def demo(
     _demo_recognition(data, out)
     _demo_folding(out)
     _demo_grammar(out)
+    _demo_towel(out)
 
 
 def _demo_recognition(data, out: Path) -> None:
@@ -411,6 +412,33 @@ def _demo_grammar(out: Path) -> None:
                   f"sleeves folded away, predicted top-down in "
                   f"{100 * top['hidden_predicted']:.0f}% (median corner error {med} of "
                   f"sqrt(area)); picture {out / 'parse.png'}", highlight=False)
+
+
+def _demo_towel(out: Path) -> None:
+    """Read a generated depth image of a towel hanging by a corner, one corner folded over."""
+    import cv2
+    import numpy as np
+
+    from garment_perception.draw import draw_towel, save_image
+    from garment_perception.towel import analyse_towel
+
+    K = np.array([[570.3, 0, 319.5], [0, 570.3, 239.5], [0, 0, 1]])
+    depth = np.zeros((480, 640), np.uint16)
+    # the towel's right corner (500, 300) folded over along (441, 215)-(420, 372): the
+    # body keeps the rest, the flap (the corner reflected across the fold) lies in front
+    body = np.array([[320, 40], [170, 210], [345, 440], [420, 372], [441, 215]], np.int32)
+    flap = np.array([[441, 215], [420, 372], [362, 282]], np.int32)
+    cv2.fillPoly(depth, [body], 1000)
+    cv2.fillPoly(depth, [flap], 960)
+    result = analyse_towel(depth, K, (320, 40))
+    save_image(out / "towel.png", draw_towel(depth, result))
+    first = result.proposals[0]
+    console.print(f"towel: {len(result.topology.graph.edges)} edges, "
+                  f"{len(result.topology.layers)} layers, lower side on the image "
+                  f"{result.topology.best.lower_on}; first grasp: {first.kind} at "
+                  f"({first.pixel[0]:.0f}, {first.pixel[1]:.0f}); "
+                  f"{1000 * result.seconds['total']:.1f} ms; picture {out / 'towel.png'}",
+                  highlight=False)
 
 
 # the capability commands register themselves on `app` and `bench_app`

@@ -1,12 +1,113 @@
-"""The towel commands (issue 7, in progress): bench towel-edges."""
+"""The towel commands: ``garment towel``, ``bench towel``, ``bench towel-edges``."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+import numpy as np
 import typer
 
-from garment_perception.cli.main import _one_line_errors, _write_json, bench_app, console
+from garment_perception.cli.main import _one_line_errors, _write_json, app, bench_app, console
+from garment_perception.errors import BadImageError
+
+
+def _grasp(text: str | None):
+    if text is None:
+        return None
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise BadImageError(f"--grasp takes X,Y in pixels, got {text!r}") from None
+    return np.array([x, y])
+
+
+@app.command("towel")
+@_one_line_errors
+def towel_command(
+    depth: Path = typer.Argument(..., help="Depth image of a towel hanging from one corner "
+                                 "(16-bit PNG in mm, or .npy in metres), or with "
+                                 "--from-graph an edge graph (JSON)."),
+    intrinsics: Path = typer.Option(None, "--intrinsics", help="Camera intrinsics JSON "
+                                    "({\"K\": ...} or fx, fy, cx, cy): 3D grasp points."),
+    grasp: str = typer.Option(None, help="Where the towel is held, X,Y pixels (default: "
+                              "the towel's topmost point)."),
+    from_graph: bool = typer.Option(False, "--from-graph", help="DEPTH is an edge graph "
+                                    "(JSON, garment-perception/towel-edge-graph/1)."),
+    json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+    out: Path = typer.Option(None, help="Write the picture here (towel.png)."),
+):
+    """Read a hanging towel: edges, layers, which edge is which side, where to grasp."""
+    from garment_perception.draw import draw_towel, save_image
+    from garment_perception.imaging import read_image
+    from garment_perception.imaging.depth import read_intrinsics
+    from garment_perception.towel import analyse_edge_graph, analyse_towel, read_edge_graph
+
+    K = read_intrinsics(intrinsics) if intrinsics is not None else None
+    if from_graph:
+        graph = read_edge_graph(depth)
+        if grasp is not None:
+            from dataclasses import replace
+
+            graph = replace(graph, grasp_pixel=_grasp(grasp))
+        image, result = None, analyse_edge_graph(graph, K=K)
+    else:
+        image = np.load(depth) if depth.suffix == ".npy" else read_image(depth)
+        result = analyse_towel(image, K, _grasp(grasp))
+    if json_out:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        best = result.topology.best
+        first = result.proposals[0] if result.proposals else None
+        tie = f", tied with {result.topology.ties}" if result.topology.ties else ""
+        where = "none" if first is None else (
+            f"{first.kind} at ({first.pixel[0]:.0f}, {first.pixel[1]:.0f})"
+            + ("" if first.point is None else
+               " = ({:.3f}, {:.3f}, {:.3f}) m".format(*first.point))
+            + ("" if first.action == "grasp" else f": {first.action}"))
+        console.print(f"{len(result.topology.graph.edges)} edges, "
+                      f"{len(result.topology.layers)} layers; lower side on the image "
+                      f"{best.lower_on}{tie}; grasp: {where}; "
+                      f"{result.seconds['total'] * 1000:.1f} ms", highlight=False)
+        for w in result.warnings:
+            console.print(f"warning: {w}", highlight=False)
+    if out is not None:
+        save_image(out, draw_towel(image, result))
+        if not json_out:
+            console.print(f"wrote {out}")
+
+
+@bench_app.command("towel")
+@_one_line_errors
+def bench_towel(
+    data: Path = typer.Option(..., "--data", help="Simulated hanging towels "
+                              "(`garment simulate dataset --kind towel`)."),
+    from_graph: bool = typer.Option(False, "--from-graph", help="Start from the "
+                                    "simulator's edge graphs (the report's protocol)."),
+    noisy: bool = typer.Option(False, "--noisy", help="Use the depth through the "
+                               "sensor-noise model."),
+    json_out: Path = typer.Option(None, "--json", help="Write the result here."),
+):
+    """Topology, corners and grasp proposals against the simulator's ground truth."""
+    from garment_perception.bench.towel import run_towel_benchmark
+
+    r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy)
+    source = "edge graphs" if from_graph else f"{'noisy' if noisy else 'exact'} depth"
+    stages = ", ".join(f"{k} {v:.1f}" for k, v in r["ms_per_stage"].items() if k != "total")
+    err = "-" if r["corner_error_px"] is None else \
+        f"{r['corner_error_px']:.1f} px / {r['corner_error_cm']:.1f} cm"
+    console.print(f"{r['n']} towels from {source}: sides at the lowest point right "
+                  f"{r['topology_correct']}/{r['n']} ({r['ties']} ties), all chains at G "
+                  f"and L right {r['strict_correct']}/{r['n']}, chains at G "
+                  f"{100 * r['grasp_chain_rate']:.1f}%; corner error {err} "
+                  f"({100 * r['corners_found']:.0f}% of visible neighbours found); first "
+                  f"grasp within 5 cm {100 * r['grasp_success_rate']:.1f}%; "
+                  f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms); "
+                  f"{len(r['skipped'])} skipped, {len(r['failures'])} failed",
+                  highlight=False)
+    for f in r["failures"]:
+        console.print(f"  failed {f['sample']}: {f['error']}", highlight=False)
+    _write_json(json_out, r)
 
 
 @bench_app.command("towel-edges")

@@ -1,13 +1,15 @@
 """Hanging towel analysis (report section 3): edges, junctions, layers, topology, grasps.
 
-Built so far (issue 7, in progress): the edge-and-junction graph
-(:mod:`~garment_perception.towel.graph`: JSON in and out, direction categories), the
-joining of edge pieces into edges and junctions
-(:mod:`~garment_perception.towel.junctions`) and the layer search on a graph
-(:mod:`~garment_perception.towel.layers`). The topology, the depth front end and
-``analyse_towel`` come next.
+The chain, one module per stage: the depth front end (:mod:`~.edges`), the
+edge-and-junction graph (:mod:`~.graph`: JSON in and out, direction categories), joining
+pieces into edges and junctions (:mod:`~.junctions`), layers (:mod:`~.layers`), the
+topology on the unfolded towel (:mod:`~.topology`), corners and grasp proposals
+(:mod:`~.grasp`), and the one-call entry points :func:`analyse_towel` (depth image) and
+:func:`analyse_edge_graph` (a graph given by hand, the report's protocol)
+(:mod:`~.analysis`).
 """
 
+from garment_perception.towel.analysis import TowelAnalysis, analyse_edge_graph, analyse_towel
 from garment_perception.towel.graph import (
     HORIZONTAL,
     LEFT,
@@ -19,8 +21,15 @@ from garment_perception.towel.graph import (
     direction_category,
     read_edge_graph,
 )
+from garment_perception.towel.grasp import GraspProposal, VisibleCorner
 from garment_perception.towel.junctions import link_edges, split_by_direction
 from garment_perception.towel.layers import Layer, attach_to_grasp, decompose_layers
+from garment_perception.towel.topology import (
+    TopologyParameters,
+    TowelConfiguration,
+    TowelTopology,
+    towel_topology,
+)
 
 __all__ = [
     "HORIZONTAL",
@@ -28,13 +37,22 @@ __all__ = [
     "RIGHT",
     "VERTICAL",
     "EdgeGraph",
+    "GraspProposal",
     "Junction",
     "Layer",
+    "TopologyParameters",
+    "TowelAnalysis",
+    "TowelConfiguration",
     "TowelEdge",
+    "TowelTopology",
+    "VisibleCorner",
+    "analyse_edge_graph",
+    "analyse_towel",
     "attach_to_grasp",
     "decompose_layers",
     "direction_category",
     "link_edges",
     "read_edge_graph",
     "split_by_direction",
+    "towel_topology",
 ]

@@ -119,8 +119,17 @@ class TowelEdge:
         return self.polyline[[0, -1]]
 
     def category(self, tolerance: float = 20.0) -> str:
-        """Classify the direction of the chord between its ends."""
-        return direction_category(*self.ends, tolerance=tolerance)
+        """Classify the direction of the chord between its ends.
+
+        A closed edge (its ends at one point) takes the chord from its first point to
+        the point farthest from it.
+        """
+        a, b = self.ends
+        if np.allclose(a, b):
+            b = self.polyline[np.argmax(np.hypot(*(self.polyline - a).T))]
+            if np.allclose(a, b):
+                return VERTICAL  # a single point: no direction to read, any will do
+        return direction_category(a, b, tolerance=tolerance)
 
     def to_dict(self) -> dict:
         """Return the edge in the graph's JSON form."""

@@ -1,0 +1,196 @@
+"""One call from a hanging towel's depth image (or its edge graph) to where to grasp next.
+
+:func:`analyse_towel` runs the depth front end
+(:func:`~garment_perception.towel.edges.detect_towel_edges`), the layers and topology
+(:func:`~garment_perception.towel.topology.towel_topology`), the visible corners and the
+grasp proposals (:mod:`~garment_perception.towel.grasp`). :func:`analyse_edge_graph`
+starts from an edge-and-junction graph instead, the way the report evaluated its
+topology (edges and junctions given by hand).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from garment_perception.errors import InvalidDepthError
+from garment_perception.imaging.depth import depth_band_mask, depth_to_metres
+from garment_perception.towel.edges import EdgeDetection, EdgeParameters, detect_towel_edges
+from garment_perception.towel.graph import EdgeGraph
+from garment_perception.towel.grasp import grasp_proposals, visible_corners
+from garment_perception.towel.topology import TopologyParameters, TowelTopology, towel_topology
+
+__all__ = ["TowelAnalysis", "analyse_edge_graph", "analyse_towel", "top_of_mask"]
+
+
+@dataclass(frozen=True, eq=False)
+class TowelAnalysis:
+    """What :func:`analyse_towel` found.
+
+    Attributes
+    ----------
+    topology : TowelTopology
+        Layers, ranked configurations (``topology.best``), ties.
+    corners : tuple of VisibleCorner
+    proposals : tuple of GraspProposal
+        Best first; empty only when no side leaves the lowest point.
+    detection : EdgeDetection or None
+        The front end's output (None from a graph).
+    warnings : tuple of str
+        Conditions the robot should know about (towel cut by the border, no layer
+        found, ties).
+    seconds : dict
+        Time per stage.
+    """
+
+    topology: TowelTopology
+    corners: tuple
+    proposals: tuple
+    detection: EdgeDetection | None = None
+    warnings: tuple = ()
+    seconds: dict = field(default_factory=dict)
+
+    @property
+    def edge_sides(self) -> dict:
+        """Edge id -> towel side or ``"fold"`` in the best configuration."""
+        return self.topology.best.edge_sides
+
+    def to_dict(self) -> dict:
+        """Return the analysis as plain values (JSON-ready)."""
+        return {"topology": self.topology.to_dict(),
+                "edges": [{"id": e.id, "polyline": np.round(e.polyline, 2).tolist(),
+                           "category": e.category(),
+                           "side": self.edge_sides.get(e.id)}
+                          for e in self.topology.graph.edges],
+                "corners": [c.to_dict() for c in self.corners],
+                "proposals": [p.to_dict() for p in self.proposals],
+                "warnings": list(self.warnings),
+                "ms": {k: round(1000 * v, 3) for k, v in self.seconds.items()}}
+
+
+def top_of_mask(mask: np.ndarray) -> np.ndarray:
+    """Return the towel's topmost point ``(x, y)``: where a hanging towel is held.
+
+    The mean column of the mask's first row, so a flat top gives its middle.
+
+    Raises
+    ------
+    InvalidDepthError
+        If the mask is empty.
+    """
+    rows = np.flatnonzero(mask.any(axis=1))
+    if not len(rows):
+        raise InvalidDepthError("no towel in view: the depth image has no towel pixels")
+    y = rows[0]
+    return np.array([np.flatnonzero(mask[y]).mean(), float(y)])
+
+
+def _border_warning(mask: np.ndarray) -> tuple:
+    sides = [name for name, edge in (("top", mask[0]), ("bottom", mask[-1]),
+                                     ("left", mask[:, 0]), ("right", mask[:, -1]))
+             if edge.any()]
+    if not sides:
+        return ()
+    return (f"the towel is cut by the image border ({', '.join(sides)}): corners there "
+            "may be out of view",)
+
+
+def _finish(topology: TowelTopology, depth_m, K, mask, detection, warnings, seconds,
+            t0) -> TowelAnalysis:
+    corners = visible_corners(topology)
+    proposals = grasp_proposals(topology, corners, depth_m=depth_m, K=K, mask=mask)
+    if not topology.layers:
+        warnings = (*warnings, "no triangular or quadrangular layer found: sides named "
+                    "from the edges at the grasp and lowest points only")
+    if topology.ties:
+        warnings = (*warnings, f"the best configuration is tied with {topology.ties} other")
+    seconds = {**seconds, "topology_and_grasps": time.perf_counter() - t0}
+    seconds["total"] = sum(v for k, v in seconds.items() if k != "total")
+    return TowelAnalysis(topology, corners, proposals, detection, warnings, seconds)
+
+
+def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
+                  edge_params: EdgeParameters | None = None,
+                  params: TopologyParameters | None = None) -> TowelAnalysis:
+    """Analyse one depth image of a towel hanging from one corner.
+
+    Parameters
+    ----------
+    depth : ndarray of shape (H, W)
+        uint16 millimetres (0 invalid) or float metres (NaN or 0 invalid).
+    K : array_like of shape (3, 3), optional
+        Camera intrinsics; with them the proposals carry camera-frame 3D points.
+    grasp_pixel : array_like of shape (2,), optional
+        Where the gripper holds the towel, ``(x, y)`` pixels; by default the towel's
+        topmost point (:func:`top_of_mask`).
+    mask : ndarray of shape (H, W), bool, optional
+        The towel; by default the nearest depth band.
+    edge_params : EdgeParameters, optional
+    params : TopologyParameters, optional
+
+    Returns
+    -------
+    TowelAnalysis
+
+    Raises
+    ------
+    InvalidDepthError
+        If the depth image is not 2-D, has no valid pixel, or shows no towel.
+    TowelTopologyError
+        If the edges found cannot be read as a hanging towel (for example nothing
+        reaches the grasp point).
+
+    Examples
+    --------
+    A flat towel hanging from its top corner, drawn as a quadrangle of depth 1 m:
+
+    >>> import cv2
+    >>> depth = np.zeros((240, 320), np.uint16)
+    >>> corners = np.array([[160, 20], [90, 100], [170, 220], [250, 150]], np.int32)
+    >>> depth = cv2.fillPoly(depth, [corners], 1000)
+    >>> a = analyse_towel(depth, grasp_pixel=(160, 20))
+    >>> [(p.kind, p.pixel.round(-1).tolist()) for p in a.proposals]
+    [('corner', [250.0, 150.0]), ('corner', [90.0, 100.0])]
+    """
+    z = depth_to_metres(depth)
+    if z.ndim != 2:
+        raise InvalidDepthError(f"a depth image is 2-D, got shape {z.shape}")
+    m = depth_band_mask(z) if mask is None else np.asarray(mask, dtype=bool)
+    if not m.any():
+        raise InvalidDepthError("no towel in view: the mask is empty")
+    grasp = top_of_mask(m) if grasp_pixel is None else np.asarray(grasp_pixel, float)
+    detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
+    t0 = time.perf_counter()
+    topology = towel_topology(detection.graph, params=params)
+    seconds = {k: v for k, v in detection.seconds.items() if k != "total"}
+    return _finish(topology, z, K, m, detection, _border_warning(m), seconds, t0)
+
+
+def analyse_edge_graph(graph: EdgeGraph, *, depth=None, K=None,
+                       params: TopologyParameters | None = None) -> TowelAnalysis:
+    """Analyse a hanging towel from its edge-and-junction graph (the report's protocol).
+
+    Parameters
+    ----------
+    graph : EdgeGraph
+        With the grasp pixel set (:func:`~garment_perception.towel.graph.read_edge_graph`
+        reads one from JSON).
+    depth, K : optional
+        For the proposals' 3D points.
+    params : TopologyParameters, optional
+
+    Returns
+    -------
+    TowelAnalysis
+
+    Raises
+    ------
+    TowelTopologyError
+        If the graph cannot be read as a hanging towel.
+    """
+    t0 = time.perf_counter()
+    topology = towel_topology(graph, params=params)
+    z = None if depth is None else depth_to_metres(depth)
+    return _finish(topology, z, K, None if z is None else z > 0, None, (), {}, t0)

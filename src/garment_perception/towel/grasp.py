@@ -1,0 +1,262 @@
+"""The towel's visible corners and where to grasp it next (report 3.4).
+
+A robot holding a towel by one corner spreads it by grasping a neighbouring corner (one
+joined to the held one by a side). A corner shows in the edge graph as a sharp turn
+between two edges or as the free end of a hem; of those, the neighbours of the grasp
+corner ``G`` hang farthest out from the diagonal ``G``-``L``. When no corner is in view,
+the visible point nearest to where one must hang is proposed together with the motion
+that would bring it into view. :func:`walk_side` follows a side from a junction until it
+turns, for reading a side's extent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from garment_perception.towel.graph import EdgeGraph
+from garment_perception.towel.topology import LOWER, SIDE_AT_LOWEST, TowelTopology
+
+__all__ = ["GraspProposal", "VisibleCorner", "grasp_proposals", "visible_corners",
+           "walk_side"]
+
+ROTATE_ACTION = ("turn the towel by 180 degrees about the vertical through the grasp "
+                 "point (the corner is folded away from the camera), then look again")
+
+
+@dataclass(frozen=True)
+class VisibleCorner:
+    """A corner of the towel in view.
+
+    Attributes
+    ----------
+    name : str
+        ``"grasp"``, ``"lowest"``, or the neighbour at the far end of the ``"lower"`` or
+        the ``"side_at_lowest"`` side (names from the best configuration).
+    pixel : ndarray of shape (2,)
+    how : str
+        ``"given"`` (the grasp point), ``"lowest"``, ``"corner"`` (the outline turns
+        there) or ``"end"`` (the hem ends there).
+    """
+
+    name: str
+    pixel: np.ndarray
+    how: str
+
+    def to_dict(self) -> dict:
+        """Return the corner as plain values (JSON-ready)."""
+        return {"name": self.name, "pixel": np.round(self.pixel, 2).tolist(), "how": self.how}
+
+
+@dataclass(frozen=True)
+class GraspProposal:
+    """Where to grasp next.
+
+    Attributes
+    ----------
+    kind : str
+        ``"corner"`` (a visible neighbouring corner) or ``"nearest_point"`` (the visible
+        point nearest to a hidden one).
+    pixel : ndarray of shape (2,)
+    point : ndarray of shape (3,) or None
+        The camera-frame point in metres (x right, y down, z forward) when depth and
+        intrinsics were given.
+    target : str
+        Which corner it is or leads to.
+    action : str
+        ``"grasp"``, or the motion that reveals the hidden corner.
+    """
+
+    kind: str
+    pixel: np.ndarray
+    point: np.ndarray | None
+    target: str
+    action: str
+
+    def to_dict(self) -> dict:
+        """Return the proposal as plain values (JSON-ready)."""
+        return {"kind": self.kind, "pixel": np.round(self.pixel, 2).tolist(),
+                "point_m": None if self.point is None else np.round(self.point, 4).tolist(),
+                "target": self.target, "action": self.action}
+
+
+def _heading(polyline: np.ndarray, xy: np.ndarray, reach: float) -> np.ndarray:
+    """Return the unit direction of a polyline leaving its end ``xy``."""
+    p = polyline if np.hypot(*(polyline[0] - xy)) <= np.hypot(*(polyline[-1] - xy)) \
+        else polyline[::-1]
+    run = np.cumsum(np.r_[0.0, np.hypot(*np.diff(p, axis=0).T)])
+    k = min(int(np.searchsorted(run, min(reach, run[-1]))), len(p) - 1)
+    d = p[k] - p[0]
+    return d / max(np.hypot(*d), 1e-12)
+
+
+def walk_side(graph: EdgeGraph, start: int, edge: int, *, corner_angle: float = 35.0,
+              stop_xy=None, stop_radius: float = 15.0, reach: float = 20.0) -> tuple:
+    """Follow a side of the towel from a junction until it turns or ends.
+
+    At each junction the walk goes on along the edge that turns least; it stops where
+    the least turn exceeds ``corner_angle`` (a corner), where no edge goes on (the hem
+    ends), or within ``stop_radius`` of ``stop_xy`` (the grasp point).
+
+    Parameters
+    ----------
+    graph : EdgeGraph
+    start : int
+        Junction id to leave from.
+    edge : int
+        Edge id to leave along.
+    corner_angle : float, default 35
+        Degrees.
+    stop_xy : array_like of shape (2,), optional
+    stop_radius : float, default 15
+        Pixels.
+    reach : float, default 20
+        Pixels of an edge over which its direction is measured.
+
+    Returns
+    -------
+    (int, str, tuple of int)
+        The junction where it stopped, why (``"corner"``, ``"end"`` or ``"grasp"``) and
+        the edges walked.
+
+    Notes
+    -----
+    O(sum of the degrees of the junctions passed).
+    """
+    limit = np.radians(corner_angle)
+    j, e = start, graph.edge(edge)
+    walked = [edge]
+    while True:
+        nxt = e.junctions[1] if e.junctions[0] == j else e.junctions[0]
+        here = graph.junction(nxt)
+        if stop_xy is not None and np.hypot(*(here.xy - np.asarray(stop_xy))) < stop_radius:
+            return nxt, "grasp", tuple(walked)
+        travel = -_heading(e.polyline, here.xy, reach)
+        options = [(np.arccos(np.clip(travel @ _heading(graph.edge(k).polyline, here.xy,
+                                                        reach), -1.0, 1.0)), k)
+                   for k in here.edges if k not in walked]
+        if not options:
+            return nxt, "end", tuple(walked)
+        turn, k = min(options)
+        if turn > limit:
+            return nxt, "corner", tuple(walked)
+        walked.append(k)
+        j, e = nxt, graph.edge(k)
+
+
+def _lateral(points, grasp_xy, lowest_xy) -> np.ndarray:
+    """Distance of points from the diagonal line through G and L (pixels)."""
+    axis = (lowest_xy - grasp_xy) / max(np.hypot(*(lowest_xy - grasp_xy)), 1e-12)
+    rel = np.atleast_2d(points) - grasp_xy
+    return np.abs(rel[:, 0] * axis[1] - rel[:, 1] * axis[0])
+
+
+def visible_corners(topology: TowelTopology, *, corner_angle: float = 35.0,
+                    clearance: float = 20.0, reach: float = 20.0) -> tuple:
+    """Find the grasp point, the lowest point and the neighbouring corners in view.
+
+    A corner of the towel is where two of its sides meet at an angle, so in the edge
+    graph it is a junction of two edges that turn by more than ``corner_angle``, or the
+    free end of an edge (a hem that goes out of view at a corner). Junctions within
+    ``clearance`` pixels of G or L are not candidates. The neighbours of the grasp
+    corner hang farthest out to the sides of the diagonal, so the candidates are ranked
+    by their distance from it; each is named by the side of the diagonal it lies on in
+    the best configuration (the far end of the ``"lower"`` side, or of the
+    ``"side_at_lowest"``).
+
+    Returns
+    -------
+    tuple of VisibleCorner
+        Grasp, lowest, then the candidates, farthest from the diagonal first.
+
+    Notes
+    -----
+    O(J) for J junctions.
+    """
+    g = topology.graph
+    G, L = g.junction(topology.grasp).xy, g.junction(topology.lowest).xy
+    limit = np.radians(corner_angle)
+    lower_on = topology.best.lower_on if topology.configurations else None
+    axis = L - G
+    found = []
+    for j in g.junctions:
+        if min(np.hypot(*(j.xy - G)), np.hypot(*(j.xy - L))) < clearance:
+            continue
+        if j.degree == 1:
+            how = "end"
+        elif j.degree == 2:
+            u, v = (_heading(g.edge(e).polyline, j.xy, reach) for e in j.edges)
+            if np.arccos(np.clip(-(u @ v), -1.0, 1.0)) <= limit:
+                continue
+            how = "corner"
+        else:
+            continue
+        rel = j.xy - G
+        side = "left" if axis[0] * rel[1] - axis[1] * rel[0] > 0 else "right"
+        found.append(VisibleCorner(LOWER if side == lower_on else SIDE_AT_LOWEST,
+                                   j.xy, how))
+    if found:
+        far = _lateral(np.array([c.pixel for c in found]), G, L)
+        found = [found[i] for i in np.argsort(-far, kind="stable")]
+    return (VisibleCorner("grasp", G, "given"), VisibleCorner("lowest", L, "lowest"),
+            *found)
+
+
+def _point(pixel, depth_m, K, mask, radius: int = 4):
+    """Return a pixel's camera-frame point, at the nearest valid towel depth.
+
+    Within ``radius`` pixels: an outline pixel itself may show the background.
+    """
+    if depth_m is None or K is None:
+        return None
+    h, w = depth_m.shape
+    x, y = int(round(pixel[0])), int(round(pixel[1]))
+    y0, x0 = max(y - radius, 0), max(x - radius, 0)
+    patch = depth_m[y0:y + radius + 1, x0:x + radius + 1]
+    ok = np.isfinite(patch) & (patch > 0)
+    if mask is not None:
+        ok &= mask[y0:y + radius + 1, x0:x + radius + 1]
+    if not ok.any():
+        return None
+    iy, ix = np.nonzero(ok)
+    k = np.argmin((iy + y0 - pixel[1]) ** 2 + (ix + x0 - pixel[0]) ** 2)
+    z = float(patch[iy[k], ix[k]])
+    K = np.asarray(K, dtype=np.float64)
+    return np.array([(pixel[0] - K[0, 2]) / K[0, 0] * z, (pixel[1] - K[1, 2]) / K[1, 1] * z, z])
+
+
+def grasp_proposals(topology: TowelTopology, corners: tuple, *, depth_m=None, K=None,
+                    mask=None) -> tuple:
+    """Rank where to grasp next.
+
+    Parameters
+    ----------
+    topology : TowelTopology
+    corners : tuple of VisibleCorner
+        From :func:`visible_corners`.
+    depth_m : ndarray of shape (H, W), optional
+        Depth in metres, for the 3D points (with ``K``).
+    K : array_like of shape (3, 3), optional
+    mask : ndarray of shape (H, W), bool, optional
+        The towel, so that a point's depth is the towel's.
+
+    Returns
+    -------
+    tuple of GraspProposal
+        The visible neighbouring corners in the order of ``corners``; when there is none,
+        one ``"nearest_point"``: the point of the visible edges that lies farthest from
+        the diagonal (where a hidden neighbour would hang), with the motion that shows
+        it.
+    """
+    out = [GraspProposal("corner", c.pixel, _point(c.pixel, depth_m, K, mask),
+                         f"the corner at the far end of the {c.name} side", "grasp")
+           for c in corners if c.name not in ("grasp", "lowest")]
+    if out:
+        return tuple(out)
+    g = topology.graph
+    G, L = g.junction(topology.grasp).xy, g.junction(topology.lowest).xy
+    pts = np.vstack([e.polyline for e in g.edges])
+    far = pts[int(np.argmax(_lateral(pts, G, L)))]
+    return (GraspProposal("nearest_point", far, _point(far, depth_m, K, mask),
+                          "a neighbouring corner (not in view)", ROTATE_ACTION),)

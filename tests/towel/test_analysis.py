@@ -1,0 +1,130 @@
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from garment_perception.cli.main import app
+from garment_perception.errors import GarmentPerceptionError, InvalidDepthError
+from garment_perception.towel import analyse_edge_graph, analyse_towel, read_edge_graph
+from garment_perception.towel.junctions import _graph_from_polylines
+
+from tests.cli_checks import one_line_error
+
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "sim"
+K = [[300.0, 0, 160], [0, 300.0, 120], [0, 0, 1]]
+CORNERS = np.array([[160, 20], [90, 100], [170, 220], [250, 150]], np.int32)
+runner = CliRunner()
+
+
+def _flat_towel(corners=CORNERS, shape=(240, 320), mm=1000):
+    return cv2.fillPoly(np.zeros(shape, np.uint16), [corners], mm)
+
+
+def test_a_flat_towel_s_neighbouring_corners_are_proposed_in_3d():
+    a = analyse_towel(_flat_towel(), K, (160, 20))
+    got = sorted(np.round(p.pixel, -1).tolist() for p in a.proposals)
+    assert got == [[90.0, 100.0], [250.0, 150.0]]
+    first = a.proposals[0]
+    assert first.kind == "corner" and first.action == "grasp"
+    # back-projected at 1 m: x = (u - cx) / fx
+    assert first.point[2] == pytest.approx(1.0)
+    assert first.point[0] == pytest.approx((first.pixel[0] - 160) / 300, abs=1e-6)
+    assert set(a.seconds) >= {"edge_pixels", "hough", "topology_and_grasps", "total"}
+    json.dumps(a.to_dict())  # JSON-ready
+
+
+def test_the_grasp_point_defaults_to_the_top_of_the_towel():
+    a = analyse_towel(_flat_towel(), K)
+    assert np.allclose(a.corners[0].pixel, [160, 20], atol=3)
+
+
+def test_no_towel_in_view_is_a_clear_error():
+    with pytest.raises(InvalidDepthError, match="no valid pixel"):
+        analyse_towel(np.zeros((240, 320), np.uint16))
+    with pytest.raises(InvalidDepthError, match="2-D"):
+        analyse_towel(np.ones((4, 4, 3), np.float32))
+
+
+def test_a_towel_cut_by_the_border_is_analysed_with_a_warning():
+    corners = np.array([[160, 20], [-40, 120], [170, 230], [250, 150]], np.int32)
+    a = analyse_towel(_flat_towel(corners), K, (160, 20))
+    assert any("cut by the image border (left)" in w for w in a.warnings)
+
+
+def test_depth_full_of_holes_gives_an_answer_or_a_library_error():
+    rng = np.random.default_rng(0)
+    for share in (0.3, 0.7, 0.95):
+        depth = _flat_towel().astype(np.float32) / 1000
+        depth[rng.random(depth.shape) < share] = np.nan
+        try:
+            a = analyse_towel(depth, K, (160, 20))
+        except GarmentPerceptionError as exc:
+            assert str(exc)
+        else:
+            assert a.topology.configurations
+
+
+def test_a_graph_without_layers_is_read_from_its_chains_and_says_so():
+    G = [100, 0]
+    g = _graph_from_polylines([np.array(s, float) for s in
+                               ([G, [40, 90]], [G, [170, 120]])], 2.0, G)
+    a = analyse_edge_graph(g)
+    assert not a.topology.layers
+    assert any("no triangular or quadrangular layer" in w for w in a.warnings)
+
+
+@pytest.mark.parametrize("sample", sorted(p.name for p in FIXTURES.glob("towel-*")))
+def test_simulated_towels_are_read_from_their_graph_and_their_depth(sample):
+    from garment_perception.bench.towel import score_towel
+    from garment_perception.imaging import read_image
+    from garment_perception.imaging.depth import depth_to_metres
+
+    folder = FIXTURES / sample
+    meta = json.loads((folder / "meta.json").read_text())
+    truth = read_edge_graph(folder / "edge_graph.json")
+    depth = depth_to_metres(read_image(folder / "depth_mm.png"))
+    for a in (analyse_edge_graph(truth, depth=depth, K=meta["camera"]["K"]),
+              analyse_towel(depth, meta["camera"]["K"], truth.grasp_pixel)):
+        row = score_towel(a, truth, meta, depth)
+        assert isinstance(row["topology_correct"], bool) and a.proposals
+
+
+def test_cli_towel_prints_json_and_writes_the_picture(tmp_path):
+    depth = tmp_path / "towel.png"
+    cv2.imwrite(str(depth), _flat_towel())
+    (tmp_path / "K.json").write_text(json.dumps({"K": K}))
+    r = runner.invoke(app, ["towel", str(depth), "--intrinsics", str(tmp_path / "K.json"),
+                            "--grasp", "160,20", "--json", "--out",
+                            str(tmp_path / "t.png")])
+    assert r.exit_code == 0, r.output
+    result = json.loads(r.output)
+    assert result["proposals"][0]["point_m"] is not None
+    assert cv2.imread(str(tmp_path / "t.png")).shape[1] > 2 * 320
+    r = runner.invoke(app, ["towel", str(depth)])
+    assert r.exit_code == 0 and "grasp: corner at" in r.output
+
+
+def test_cli_towel_bad_input_is_one_line(tmp_path):
+    depth = tmp_path / "towel.png"
+    cv2.imwrite(str(depth), _flat_towel())
+    assert "--grasp takes X,Y" in one_line_error(
+        runner.invoke(app, ["towel", str(depth), "--grasp", "12"]))
+    cv2.imwrite(str(depth), np.zeros((50, 50), np.uint16))
+    assert "no valid pixel" in one_line_error(runner.invoke(app, ["towel", str(depth)]))
+    (tmp_path / "g.json").write_text("{}")
+    one_line_error(runner.invoke(app, ["towel", str(tmp_path / "g.json"), "--from-graph"]))
+
+
+def test_bench_towel_from_graphs_writes_the_issue_s_keys(tmp_path):
+    out = tmp_path / "b.json"
+    r = runner.invoke(app, ["bench", "towel", "--data", str(FIXTURES), "--from-graph",
+                            "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    b = json.loads(out.read_text())
+    assert {"n", "topology_correct", "ties", "corner_error_px", "grasp_success_rate",
+            "ms_per_frame"} <= set(b)
+    assert b["n"] == len(list(FIXTURES.glob("towel-*"))) - len(
+        [s for s in b["skipped"] if s["reason"] == "not held by a corner"])

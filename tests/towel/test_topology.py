@@ -1,0 +1,96 @@
+import numpy as np
+import pytest
+
+from garment_perception.errors import TowelTopologyError
+from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
+from garment_perception.towel.junctions import _graph_from_polylines
+from garment_perception.towel.layers import Layer
+from garment_perception.towel.topology import (
+    FOLD,
+    LOWER,
+    SIDE_AT_GRASP,
+    SIDE_AT_LOWEST,
+    UPPER,
+    Chain,
+    diagonal_angle_indicator,
+    folding_axes,
+    inclination_indicator,
+    towel_topology,
+)
+
+
+def _towel(G, N1, L, N2, *extra):
+    sides = [[G, N1], [N1, L], [L, N2], [N2, G], *extra]
+    return _graph_from_polylines([np.array(s, float) for s in sides], 2.0, G)
+
+
+def _names(topology):
+    """Side name of each drawn side, keyed by its end points."""
+    g = topology.graph
+    out = {}
+    for e, name in topology.best.edge_sides.items():
+        a, b = (tuple(np.round(p).astype(int)) for p in g.edge(e).ends)
+        out[frozenset((a, b))] = name
+    return out
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_a_flat_towel_names_its_four_sides(mirror):
+    # G at the top; the short sides (85 and 103 px) are G-N1 and L-N2
+    G, N1, L, N2 = [100, 0], [40, 60], [110, 200], [200, 150]
+    if mirror:  # the same towel seen from its back: left and right swap
+        G, N1, L, N2 = ([300 - x, y] for x, y in (G, N1, L, N2))
+    t = towel_topology(_towel(G, N1, L, N2))
+    names = _names(t)
+    key = lambda a, b: frozenset((tuple(a), tuple(b)))  # noqa: E731
+    assert names[key(G, N1)] == UPPER and names[key(N2, G)] == SIDE_AT_GRASP
+    assert names[key(L, N2)] == LOWER and names[key(N1, L)] == SIDE_AT_LOWEST
+    assert t.best.lower_on == ("left" if mirror else "right")
+    assert t.ties == 0
+
+
+def test_the_lower_side_follows_the_towel_s_proportions():
+    # the same outline directions, but now the left side at L is the short one
+    G, N1, L, N2 = [100, 0], [20, 130], [95, 200], [160, 60]
+    t = towel_topology(_towel(G, N1, L, N2))
+    assert t.best.lower_on == "left"
+
+
+def test_a_square_towel_hanging_straight_is_a_tie():
+    G, N1, L, N2 = [100, 0], [30, 70], [100, 140], [170, 70]
+    t = towel_topology(_towel(G, N1, L, N2))
+    assert t.ties >= 1 and len(t.configurations) > 1
+
+
+def test_a_fold_from_the_grasp_point_is_read_as_a_fold():
+    # a crease from G down the middle to the lowest side, inside the outline
+    G, N1, L, N2 = [100, 0], [40, 60], [110, 200], [200, 150]
+    t = towel_topology(_towel(G, N1, L, N2, [G, [120, 120]]))
+    inner = [c for c in t.chains_at_grasp if not c.outer]
+    assert inner and all(t.best.edge_sides[c.edges[0]] == FOLD for c in inner)
+
+
+def test_indicators_read_the_report_s_geometry():
+    steep = Chain(0, 1, (0,), 100.0, "right", np.radians(60), True)
+    shallow = Chain(0, 2, (1,), 160.0, "left", np.radians(30), True)
+    assert diagonal_angle_indicator(steep, shallow) == 1.0
+    assert diagonal_angle_indicator(shallow, steep) == -1.0
+    assert diagonal_angle_indicator(steep, None) == 0.0
+    upper = Chain(5, 6, (2,), 80.0, "left", np.radians(40), True)
+    assert inclination_indicator(upper, "right") == 1.0  # opposite sides: same incline
+    assert inclination_indicator(upper, "left") == -1.0
+
+
+def test_folding_axes_are_edges_two_layers_share():
+    layers = [Layer((0, 1, 2), (10, 11, 12)), Layer((3, 1, 2), (13, 11, 14))]
+    assert folding_axes(layers) == {11: (0, 1)}
+
+
+def test_a_graph_that_does_not_hang_is_an_error():
+    edge = TowelEdge(0, np.array([[0.0, 50.0], [80.0, 50.0]]), (0, 1))
+    g = EdgeGraph((edge,), (Junction(0, edge.polyline[0], (0,)),
+                            Junction(1, edge.polyline[1], (0,))), np.array([300.0, 10.0]))
+    with pytest.raises(TowelTopologyError, match="grasp point"):
+        towel_topology(g)
+    with pytest.raises(TowelTopologyError, match="no grasp pixel"):
+        towel_topology(EdgeGraph(g.edges, g.junctions))
