@@ -15,7 +15,10 @@ from garment_perception.towel.topology import (
     diagonal_angle_indicator,
     folding_axes,
     inclination_indicator,
+    length_indicator,
+    outline_indicator,
     towel_topology,
+    unmirrored_indicator,
 )
 
 
@@ -76,9 +79,16 @@ def test_indicators_read_the_report_s_geometry():
     assert diagonal_angle_indicator(steep, shallow) == 1.0
     assert diagonal_angle_indicator(shallow, steep) == -1.0
     assert diagonal_angle_indicator(steep, None) == 0.0
-    upper = Chain(5, 6, (2,), 80.0, "left", np.radians(40), True)
-    assert inclination_indicator(upper, "right") == 1.0  # opposite sides: same incline
-    assert inclination_indicator(upper, "left") == -1.0
+    # two chains at G, the first on the lower side's image side; rows = configurations
+    lengths, on_lower = np.array([80.0, 200.0]), np.array([True, False])
+    names = np.array([[0, 1], [1, 0], [2, 2], [0, 0]])  # indices into NAMES_AT_GRASP
+    # the shortest "upper" lies on the lower side's side in rows 0 and 3: inclined apart
+    assert inclination_indicator(lengths, on_lower, names).tolist() == [-1, 1, 0, -1]
+    # row 1 has each side on its own half; row 0 has both mirrored
+    assert unmirrored_indicator(on_lower, names).tolist() == [-1, 1, 0, 0]
+    assert length_indicator(lengths, names).tolist() == [1, -1, 0, 0]
+    assert outline_indicator(np.array([True, False]), names).tolist() == [0, 0, 0, 0]
+    assert outline_indicator(np.array([True, True]), names).tolist() == [1, 1, -1, 1]
 
 
 def test_folding_axes_are_edges_two_layers_share():

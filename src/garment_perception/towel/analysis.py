@@ -154,18 +154,20 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
     >>> [(p.kind, p.pixel.round(-1).tolist()) for p in a.proposals]
     [('corner', [250.0, 150.0]), ('corner', [90.0, 100.0])]
     """
-    z = depth_to_metres(depth)
-    if z.ndim != 2:
-        raise InvalidDepthError(f"a depth image is 2-D, got shape {z.shape}")
-    m = depth_band_mask(z) if mask is None else np.asarray(mask, dtype=bool)
-    if not m.any():
-        raise InvalidDepthError("no towel in view: the mask is empty")
-    grasp = top_of_mask(m) if grasp_pixel is None else np.asarray(grasp_pixel, float)
-    detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
     t0 = time.perf_counter()
+    z = depth_to_metres(depth)
+    m = depth_band_mask(z) if mask is None else np.asarray(mask, dtype=bool)
+    if m.shape != z.shape or not m.any():
+        raise InvalidDepthError("no towel in view: the mask is empty or not the depth's "
+                                "shape")
+    grasp = top_of_mask(m) if grasp_pixel is None else np.asarray(grasp_pixel, float)
+    t1 = time.perf_counter()
+    detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
+    t2 = time.perf_counter()
     topology = towel_topology(detection.graph, params=params)
     seconds = {k: v for k, v in detection.seconds.items() if k != "total"}
-    return _finish(topology, z, K, m, detection, _border_warning(m), seconds, t0)
+    seconds["segmentation"] = seconds.get("segmentation", 0.0) + (t1 - t0)
+    return _finish(topology, z, K, m, detection, _border_warning(m), seconds, t2)
 
 
 def analyse_edge_graph(graph: EdgeGraph, *, depth=None, K=None,

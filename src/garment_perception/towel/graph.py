@@ -124,10 +124,10 @@ class TowelEdge:
         A closed edge (its ends at one point) takes the chord from its first point to
         the point farthest from it.
         """
-        a, b = self.ends
-        if np.allclose(a, b):
+        a, b = self.polyline[0], self.polyline[-1]
+        if a[0] == b[0] and a[1] == b[1]:
             b = self.polyline[np.argmax(np.hypot(*(self.polyline - a).T))]
-            if np.allclose(a, b):
+            if a[0] == b[0] and a[1] == b[1]:
                 return VERTICAL  # a single point: no direction to read, any will do
         return direction_category(a, b, tolerance=tolerance)
 

@@ -5,8 +5,7 @@ joined to the held one by a side). A corner shows in the edge graph as a sharp t
 between two edges or as the free end of a hem; of those, the neighbours of the grasp
 corner ``G`` hang farthest out from the diagonal ``G``-``L``. When no corner is in view,
 the visible point nearest to where one must hang is proposed together with the motion
-that would bring it into view. :func:`walk_side` follows a side from a junction until it
-turns, for reading a side's extent.
+that would bring it into view.
 """
 
 from __future__ import annotations
@@ -15,11 +14,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from garment_perception.towel.graph import EdgeGraph
+from garment_perception.towel.layers import _heading
 from garment_perception.towel.topology import LOWER, SIDE_AT_LOWEST, TowelTopology
 
-__all__ = ["GraspProposal", "VisibleCorner", "grasp_proposals", "visible_corners",
-           "walk_side"]
+__all__ = ["GraspProposal", "VisibleCorner", "grasp_proposals", "visible_corners"]
 
 ROTATE_ACTION = ("turn the towel by 180 degrees about the vertical through the grasp "
                  "point (the corner is folded away from the camera), then look again")
@@ -79,70 +77,6 @@ class GraspProposal:
         return {"kind": self.kind, "pixel": np.round(self.pixel, 2).tolist(),
                 "point_m": None if self.point is None else np.round(self.point, 4).tolist(),
                 "target": self.target, "action": self.action}
-
-
-def _heading(polyline: np.ndarray, xy: np.ndarray, reach: float) -> np.ndarray:
-    """Return the unit direction of a polyline leaving its end ``xy``."""
-    p = polyline if np.hypot(*(polyline[0] - xy)) <= np.hypot(*(polyline[-1] - xy)) \
-        else polyline[::-1]
-    run = np.cumsum(np.r_[0.0, np.hypot(*np.diff(p, axis=0).T)])
-    k = min(int(np.searchsorted(run, min(reach, run[-1]))), len(p) - 1)
-    d = p[k] - p[0]
-    return d / max(np.hypot(*d), 1e-12)
-
-
-def walk_side(graph: EdgeGraph, start: int, edge: int, *, corner_angle: float = 35.0,
-              stop_xy=None, stop_radius: float = 15.0, reach: float = 20.0) -> tuple:
-    """Follow a side of the towel from a junction until it turns or ends.
-
-    At each junction the walk goes on along the edge that turns least; it stops where
-    the least turn exceeds ``corner_angle`` (a corner), where no edge goes on (the hem
-    ends), or within ``stop_radius`` of ``stop_xy`` (the grasp point).
-
-    Parameters
-    ----------
-    graph : EdgeGraph
-    start : int
-        Junction id to leave from.
-    edge : int
-        Edge id to leave along.
-    corner_angle : float, default 35
-        Degrees.
-    stop_xy : array_like of shape (2,), optional
-    stop_radius : float, default 15
-        Pixels.
-    reach : float, default 20
-        Pixels of an edge over which its direction is measured.
-
-    Returns
-    -------
-    (int, str, tuple of int)
-        The junction where it stopped, why (``"corner"``, ``"end"`` or ``"grasp"``) and
-        the edges walked.
-
-    Notes
-    -----
-    O(sum of the degrees of the junctions passed).
-    """
-    limit = np.radians(corner_angle)
-    j, e = start, graph.edge(edge)
-    walked = [edge]
-    while True:
-        nxt = e.junctions[1] if e.junctions[0] == j else e.junctions[0]
-        here = graph.junction(nxt)
-        if stop_xy is not None and np.hypot(*(here.xy - np.asarray(stop_xy))) < stop_radius:
-            return nxt, "grasp", tuple(walked)
-        travel = -_heading(e.polyline, here.xy, reach)
-        options = [(np.arccos(np.clip(travel @ _heading(graph.edge(k).polyline, here.xy,
-                                                        reach), -1.0, 1.0)), k)
-                   for k in here.edges if k not in walked]
-        if not options:
-            return nxt, "end", tuple(walked)
-        turn, k = min(options)
-        if turn > limit:
-            return nxt, "corner", tuple(walked)
-        walked.append(k)
-        j, e = nxt, graph.edge(k)
 
 
 def _lateral(points, grasp_xy, lowest_xy) -> np.ndarray:

@@ -18,7 +18,7 @@ import numpy as np
 
 from garment_perception.towel.graph import HORIZONTAL, EdgeGraph, Junction, TowelEdge
 
-__all__ = ["Layer", "attach_to_grasp", "decompose_layers"]
+__all__ = ["Layer", "attach_to_grasp", "decompose_layers", "walk_side"]
 
 
 @dataclass(frozen=True)
@@ -59,7 +59,8 @@ class Layer:
 
 
 def attach_to_grasp(graph: EdgeGraph, *, radius: float = 15.0,
-                    tolerance: float = 20.0, aim: float = 25.0) -> EdgeGraph:
+                    tolerance: float = 20.0, aim: float = 25.0,
+                    reach: float | None = None) -> EdgeGraph:
     """Make the edges that start near the grasp point, or point at it, start at it.
 
     Parameters
@@ -74,6 +75,9 @@ def attach_to_grasp(graph: EdgeGraph, *, radius: float = 15.0,
         Degrees: a non-horizontal edge whose free upper end lies below the grasp point
         and whose direction points within this of it is extended to it (its upper part
         is hidden).
+    reach : float, optional
+        Pixels: only free ends this close to the grasp point are extended (default: any
+        distance).
 
     Returns
     -------
@@ -104,7 +108,8 @@ def attach_to_grasp(graph: EdgeGraph, *, radius: float = 15.0,
             top, below = (pts[0], pts[1]) if upper == 0 else (pts[-1], pts[-2])
             to_grasp, along = grasp - top, top - below
             cos = (to_grasp @ along) / max(np.hypot(*to_grasp) * np.hypot(*along), 1e-12)
-            if top[1] > grasp[1] and cos >= np.cos(np.radians(aim)):
+            near_enough = reach is None or np.hypot(*to_grasp) <= reach
+            if top[1] > grasp[1] and cos >= np.cos(np.radians(aim)) and near_enough:
                 pts = np.vstack([grasp, pts]) if upper == 0 else np.vstack([pts, grasp])
                 ends[upper] = gid
         edges.append(TowelEdge(e.id, pts, tuple(ends), e.kind, e.side))
@@ -240,3 +245,67 @@ def decompose_layers(graph: EdgeGraph, *, corner_angle: float = 35.0) -> list[La
         for j in found.junctions:
             uses[j] += 1
     return layers
+
+
+def _heading(polyline: np.ndarray, xy: np.ndarray, reach: float) -> np.ndarray:
+    """Return the unit direction of a polyline leaving its end ``xy``."""
+    p = polyline if np.hypot(*(polyline[0] - xy)) <= np.hypot(*(polyline[-1] - xy)) \
+        else polyline[::-1]
+    run = np.cumsum(np.r_[0.0, np.hypot(*np.diff(p, axis=0).T)])
+    k = min(int(np.searchsorted(run, min(reach, run[-1]))), len(p) - 1)
+    d = p[k] - p[0]
+    return d / max(np.hypot(*d), 1e-12)
+
+
+def walk_side(graph: EdgeGraph, start: int, edge: int, *, corner_angle: float = 35.0,
+              stop_xy=None, stop_radius: float = 15.0, reach: float = 20.0) -> tuple:
+    """Follow a side of the towel from a junction until it turns or ends.
+
+    At each junction the walk goes on along the edge that turns least; it stops where
+    the least turn exceeds ``corner_angle`` (a corner), where no edge goes on (the hem
+    ends), or within ``stop_radius`` of ``stop_xy`` (the grasp point).
+
+    Parameters
+    ----------
+    graph : EdgeGraph
+    start : int
+        Junction id to leave from.
+    edge : int
+        Edge id to leave along.
+    corner_angle : float, default 35
+        Degrees.
+    stop_xy : array_like of shape (2,), optional
+    stop_radius : float, default 15
+        Pixels.
+    reach : float, default 20
+        Pixels of an edge over which its direction is measured.
+
+    Returns
+    -------
+    (int, str, tuple of int)
+        The junction where it stopped, why (``"corner"``, ``"end"`` or ``"grasp"``) and
+        the edges walked.
+
+    Notes
+    -----
+    O(sum of the degrees of the junctions passed).
+    """
+    limit = np.radians(corner_angle)
+    j, e = start, graph.edge(edge)
+    walked = [edge]
+    while True:
+        nxt = e.junctions[1] if e.junctions[0] == j else e.junctions[0]
+        here = graph.junction(nxt)
+        if stop_xy is not None and np.hypot(*(here.xy - np.asarray(stop_xy))) < stop_radius:
+            return nxt, "grasp", tuple(walked)
+        travel = -_heading(e.polyline, here.xy, reach)
+        options = [(np.arccos(np.clip(travel @ _heading(graph.edge(k).polyline, here.xy,
+                                                        reach), -1.0, 1.0)), k)
+                   for k in here.edges if k not in walked]
+        if not options:
+            return nxt, "end", tuple(walked)
+        turn, k = min(options)
+        if turn > limit:
+            return nxt, "corner", tuple(walked)
+        walked.append(k)
+        j, e = nxt, graph.edge(k)

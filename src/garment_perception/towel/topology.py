@@ -49,11 +49,12 @@ import numpy as np
 
 from garment_perception.errors import TowelTopologyError
 from garment_perception.towel.graph import EdgeGraph
-from garment_perception.towel.layers import _sides, attach_to_grasp, decompose_layers
+from garment_perception.towel.layers import _sides, attach_to_grasp, decompose_layers, walk_side
 
 __all__ = [
     "FOLD",
     "LOWER",
+    "NAMES_AT_GRASP",
     "SIDE_AT_GRASP",
     "SIDE_AT_LOWEST",
     "SIDES",
@@ -135,6 +136,8 @@ class TopologyParameters:
     """
 
     grasp_radius: float = 15.0
+    aim: float = 25.0
+    extend_reach: float | None = None
     corner_angle: float = 35.0
     reach: float = 30.0
     weights: dict = field(default_factory=lambda: {
@@ -301,87 +304,128 @@ def lowest_length_indicator(lower: Chain, other: Chain) -> float:
     return float(np.sign(other.length - lower.length))
 
 
-def inclination_indicator(upper: Chain | None, lower_on: str) -> float:
+# The indicators on the chains at G score many configurations at once: ``names`` is an
+# int array of shape (n configurations, k chains) of indices into NAMES_AT_GRASP.
+NAMES_AT_GRASP = (UPPER, SIDE_AT_GRASP, FOLD)
+_UP, _SIDE, _FOLD = range(3)
+
+
+def inclination_indicator(lengths: np.ndarray, on_lower_side: np.ndarray,
+                          names: np.ndarray) -> np.ndarray:
     """+1 if the shorter side at G and the lower side incline the same way.
 
     Inclining the same way means lying on opposite image sides of the diagonal (one
-    goes down from G, the other up from L). ``upper`` is the shortest chain read as the
-    upper side; 0 if there is none (report 3.3.3).
+    goes down from G, the other up from L). The shorter side at G is the shortest chain
+    read as upper; 0 if there is none (report 3.3.3).
+
+    Parameters
+    ----------
+    lengths : ndarray of shape (k,)
+        The chains' lengths.
+    on_lower_side : ndarray of shape (k,), bool
+        Whether each chain lies on the image side of the diagonal the lower side is on.
+    names : ndarray of shape (n, k), int
+        Per configuration, each chain's index into :data:`NAMES_AT_GRASP`.
+
+    Returns
+    -------
+    ndarray of shape (n,)
     """
-    if upper is None:
-        return 0.0
-    return 1.0 if upper.side != lower_on else -1.0
+    up = names == _UP
+    if not names.shape[1]:
+        return np.zeros(len(names))
+    shortest = np.argmin(np.where(up, lengths[None, :], np.inf), axis=1)
+    return np.where(up.any(axis=1), np.where(on_lower_side[shortest], -1.0, 1.0), 0.0)
 
 
-def unmirrored_indicator(chains: tuple, names: tuple, lower_on: str) -> float:
+def unmirrored_indicator(on_lower_side: np.ndarray, names: np.ndarray) -> np.ndarray:
     """Score the sides at G by whether they hang on their own half of the diagonal.
 
-    The mean of +1 for a chain on its own half, -1 for one folded across the diagonal
-    (the side at the grasp point shares the lower side's half).
+    The mean over chains read as sides of +1 for a chain on its own half, -1 for one
+    folded across the diagonal (the side at the grasp point shares the lower side's
+    half); 0 without sides. Arguments as in :func:`inclination_indicator`.
     """
-    votes = [(1.0 if (c.side == lower_on) == (n == SIDE_AT_GRASP) else -1.0)
-             for c, n in zip(chains, names, strict=True) if n != FOLD]
-    return float(np.mean(votes)) if votes else 0.0
+    named = names != _FOLD
+    agree = np.where(on_lower_side[None, :] == (names == _SIDE), 1.0, -1.0)
+    n = named.sum(axis=1)
+    return np.where(n > 0, (agree * named).sum(axis=1) / np.maximum(n, 1), 0.0)
 
 
-def outline_indicator(chains: tuple, names: tuple) -> float:
+def outline_indicator(outer: np.ndarray, names: np.ndarray) -> np.ndarray:
     """Score the chains at G by outline: sides on it, folds inside it.
 
     The mean of +1 for an outline chain read as a side or an inner chain read as a
-    fold, -1 otherwise.
+    fold, -1 otherwise (0 without chains). ``outer``: shape (k,), bool.
     """
-    if not chains:
-        return 0.0
-    return float(np.mean([1.0 if c.outer == (n != FOLD) else -1.0
-                          for c, n in zip(chains, names, strict=True)]))
+    if not names.shape[1]:
+        return np.zeros(len(names))
+    return np.where(outer[None, :] == (names != _FOLD), 1.0, -1.0).mean(axis=1)
 
 
-def length_indicator(chains: tuple, names: tuple) -> float:
+def length_indicator(lengths: np.ndarray, names: np.ndarray) -> np.ndarray:
     """Score the upper side as the shorter one at the grasp point.
 
     +1 if every chain read as upper is shorter than every one read as the side at the
-    grasp point, -1 if longer, 0 without both.
+    grasp point, -1 if every one is longer, else 0 (and 0 without both).
     """
-    up = [c.length for c, n in zip(chains, names, strict=True) if n == UPPER]
-    side = [c.length for c, n in zip(chains, names, strict=True) if n == SIDE_AT_GRASP]
-    if not up or not side:
-        return 0.0
-    return 1.0 if max(up) < min(side) else (-1.0 if min(up) > max(side) else 0.0)
+    up, side = names == _UP, names == _SIDE
+    ln = lengths[None, :]
+    up_max = np.where(up, ln, -np.inf).max(axis=1, initial=-np.inf)
+    up_min = np.where(up, ln, np.inf).min(axis=1, initial=np.inf)
+    side_max = np.where(side, ln, -np.inf).max(axis=1, initial=-np.inf)
+    side_min = np.where(side, ln, np.inf).min(axis=1, initial=np.inf)
+    both = up.any(axis=1) & side.any(axis=1)
+    return np.where(both, np.where(up_max < side_min, 1.0,
+                                   np.where(up_min > side_max, -1.0, 0.0)), 0.0)
 
 
 # --- the analysis ----------------------------------------------------------------------
 
 def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
-            grasp_xy: np.ndarray, reach: float) -> tuple:
-    """Return the chains leaving junction ``start``.
+            grasp_xy: np.ndarray, reach: float, corner_angle: float) -> tuple:
+    """Return the chains leaving junction ``start`` (G or L).
 
     ``diagonal`` is the unit vector from G to L. Outermost = the smallest and largest
-    signed angle to the diagonal's direction away from ``start``; a chain's side is that
-    of its far end seen along G -> L.
+    signed angle to the diagonal's direction away from ``start``. At G a chain's side is
+    that of its far end seen along G -> L. At L a chain is read as the towel side it
+    starts: its side is that of its first stretch, and its angle and length are those of
+    the side walked from L until it turns (:func:`walk_side`), which runs on through the
+    junctions where folds touch it.
     """
     xy0 = graph.junction(start).xy
-    away = diagonal if np.hypot(*(xy0 - grasp_xy)) < 1e-9 else -diagonal
+    at_grasp = np.hypot(*(xy0 - grasp_xy)) < 1e-9
+    away = diagonal if at_grasp else -diagonal
     found = []
     for end, edges in links.get(start, {}).items():
-        pts = [graph.edge(e).polyline for e in edges]
-        first = pts[0] if np.allclose(pts[0][0], xy0) else pts[0][::-1]
+        first = graph.edge(edges[0]).polyline
+        first = first if np.allclose(first[0], xy0) else first[::-1]
         run = np.cumsum(np.r_[0.0, np.hypot(*np.diff(first, axis=0).T)])
         k = min(int(np.searchsorted(run, min(reach, run[-1]))), len(first) - 1)
         d = first[k] - first[0]
         signed = np.arctan2(away[0] * d[1] - away[1] * d[0], away @ d)
-        far = graph.junction(end).xy - grasp_xy
+        length = float(sum(graph.edge(e).length for e in edges))
+        angle = abs(signed)
+        if at_grasp:
+            far = graph.junction(end).xy - grasp_xy
+        else:
+            far = d
+            stop, how, walked = walk_side(graph, start, edges[0], corner_angle=corner_angle,
+                                          stop_xy=grasp_xy)
+            chord = graph.junction(stop).xy - xy0
+            length = float(sum(graph.edge(e).length for e in walked))
+            if how != "grasp" and np.hypot(*chord) > 0:
+                angle = float(np.arccos(np.clip(chord @ away / np.hypot(*chord), -1, 1)))
         # image x grows to the right and y down: along G -> L, cross > 0 is the left
         cross = diagonal[0] * far[1] - diagonal[1] * far[0]
-        length = float(sum(graph.edge(e).length for e in edges))
-        found.append((signed, end, tuple(edges), length, _LEFT if cross > 0 else _RIGHT))
+        found.append((signed, end, tuple(edges), length, _LEFT if cross > 0 else _RIGHT,
+                      angle))
     found.sort()
-    return tuple(Chain(start, end, edges, length, side, abs(signed),
-                       i in (0, len(found) - 1))
-                 for i, (signed, end, edges, length, side) in enumerate(found))
+    return tuple(Chain(start, end, edges, length, side, angle, i in (0, len(found) - 1))
+                 for i, (signed, end, edges, length, side, angle) in enumerate(found))
 
 
 def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
-                        params: TopologyParameters) -> list:
+                        params: TopologyParameters, *, keep: int = 20) -> tuple:
     """Enumerate the configurations, apply the rules and score them by the indicators.
 
     Parameters
@@ -389,59 +433,66 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
     chains_g, chains_l : tuple of Chain
         The chains at the grasp point and at the lowest point.
     folds : frozenset of int
-        Edges known to be folding axes (they make a chain a fold).
+        Edges known to be folding axes (they make a chain a fold: a rule).
     params : TopologyParameters
+    keep : int, default 20
+        How many of the best configurations to return.
 
     Returns
     -------
-    list of TowelConfiguration
-        Best first (stable for equal scores).
+    (list of TowelConfiguration, int)
+        The ``keep`` best (stable for equal scores) and how many others share the best
+        score (ties).
 
     Notes
     -----
-    O(2 * 3^k) configurations for ``k`` chains at G that can be sides (at most
-    ``max_chains``; the rest are folds).
+    ``2 * 3^k`` configurations for ``k`` chains at G that can be sides (at most
+    ``max_chains``; the rest are folds), scored at once with NumPy: O(3^k k).
     """
     w = params.weights
     outer_l = [c for c in chains_l if c.outer]
-    free = sorted((c for c in chains_g if not set(c.edges) & folds),
-                  key=lambda c: -c.length)[:params.max_chains]
-    free_ids = {c.end for c in free}
-    configurations = []
+    free = [i for i in sorted(range(len(chains_g)), key=lambda i: -chains_g[i].length)
+            if not set(chains_g[i].edges) & folds][:params.max_chains]
+    names = np.full((3 ** len(free), len(chains_g)), _FOLD, dtype=np.int8)
+    if free:
+        names[:, free] = np.array(list(itertools.product(range(3), repeat=len(free))))
+    lengths = np.array([c.length for c in chains_g])
+    outer = np.array([c.outer for c in chains_g], dtype=bool)
+    shared = {"outline": outline_indicator(outer, names),
+              "length": length_indicator(lengths, names)}
+    scored = []  # (lower_on, lower, other, indicators of shape (n,) each)
     for lower_on in (_LEFT, _RIGHT):
         lower = next((c for c in outer_l if c.side == lower_on), None)
         other = next((c for c in outer_l if c.side != lower_on), None)
-        if lower is other:
-            other = None
-        for names_free in itertools.product((UPPER, SIDE_AT_GRASP, FOLD), repeat=len(free)):
-            chosen = dict(zip((c.end for c in free), names_free, strict=True))
-            names = tuple(chosen.get(c.end, FOLD) for c in chains_g)
-            uppers = [c for c, n in zip(chains_g, names, strict=True) if n == UPPER]
-            ind = {
-                "diagonal_angle": diagonal_angle_indicator(lower, other),
-                "lowest_length": lowest_length_indicator(lower, other),
-                "single_side": single_side_indicator(lower, other),
-                "inclination": inclination_indicator(
-                    min(uppers, key=lambda c: c.length) if uppers else None, lower_on),
-                "unmirrored": unmirrored_indicator(chains_g, names, lower_on),
-                "outline": outline_indicator(chains_g, names),
-                "length": length_indicator(chains_g, names),
-            }
-            score = float(sum(w.get(k, 0.0) * v for k, v in ind.items()))
-            edge_sides = {}
-            for c, n in zip(chains_g, names, strict=True):
-                for e in c.edges:
-                    edge_sides[e] = n
-            for c in chains_l:
-                name = (LOWER if c is lower else SIDE_AT_LOWEST) if c.outer else FOLD
-                for e in c.edges:
-                    edge_sides.setdefault(e, name)
-            configurations.append(TowelConfiguration(
-                lower_on, {c.end: n for c, n in zip(chains_g, names, strict=True)
-                           if c.end in free_ids or n != FOLD},
-                edge_sides, ind, score))
-    configurations.sort(key=lambda c: -c.score)
-    return configurations
+        on_lower = np.array([c.side == lower_on for c in chains_g], dtype=bool)
+        ind = {"diagonal_angle": diagonal_angle_indicator(lower, other),
+               "lowest_length": lowest_length_indicator(lower, other),
+               "single_side": single_side_indicator(lower, other),
+               "inclination": inclination_indicator(lengths, on_lower, names),
+               "unmirrored": unmirrored_indicator(on_lower, names), **shared}
+        ind = {k: np.broadcast_to(np.asarray(v, float), len(names)) for k, v in ind.items()}
+        scored.append((lower_on, lower, ind))
+    scores = np.concatenate([sum(w.get(k, 0.0) * v for k, v in ind.items())
+                             for _, _, ind in scored])
+    order = np.argsort(-scores, kind="stable")
+    ties = int(np.sum(scores[order[0]] - scores < params.tie)) - 1
+    out = []
+    for flat in order[:keep]:
+        lower_on, lower, ind = scored[flat // len(names)]
+        row = names[flat % len(names)]
+        edge_sides = {}
+        for c, n in zip(chains_g, row, strict=True):
+            for e in c.edges:
+                edge_sides[e] = NAMES_AT_GRASP[n]
+        for c in chains_l:
+            name = (LOWER if c is lower else SIDE_AT_LOWEST) if c.outer else FOLD
+            for e in c.edges:
+                edge_sides.setdefault(e, name)
+        out.append(TowelConfiguration(
+            lower_on, {c.end: NAMES_AT_GRASP[n] for c, n in zip(chains_g, row, strict=True)},
+            edge_sides, {k: float(v[flat % len(names)]) for k, v in ind.items()},
+            float(scores[flat])))
+    return out, ties
 
 
 def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None,
@@ -484,7 +535,8 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
         raise TowelTopologyError("the edge graph has no grasp pixel")
     from garment_perception.towel.junctions import split_by_direction
 
-    g = split_by_direction(attach_to_grasp(graph, radius=p.grasp_radius))
+    g = split_by_direction(attach_to_grasp(graph, radius=p.grasp_radius, aim=p.aim,
+                                           reach=p.extend_reach))
     grasp_xy = np.asarray(g.grasp_pixel, dtype=np.float64)
     grasp = min(g.junctions, key=lambda j: np.hypot(*(j.xy - grasp_xy))).id
     if not g.junction(grasp).edges:
@@ -501,13 +553,9 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     diag = lowest.xy - g.junction(grasp).xy
     diag = diag / np.hypot(*diag)
     G = g.junction(grasp).xy
-    chains_g = _chains(g, links, grasp, diag, G, p.reach)
-    chains_l = _chains(g, links, lowest.id, diag, G, p.reach)
-    configurations = rank_configurations(chains_g, chains_l, folds, p)
-    if not configurations:
-        raise TowelTopologyError("no configuration of the towel fits its edges")
-    best = configurations[0].score
-    ties = sum(1 for c in configurations[1:] if best - c.score < p.tie)
+    chains_g = _chains(g, links, grasp, diag, G, p.reach, p.corner_angle)
+    chains_l = _chains(g, links, lowest.id, diag, G, p.reach, p.corner_angle)
+    configurations, ties = rank_configurations(chains_g, chains_l, folds, p, keep=keep)
     return TowelTopology(g, grasp, lowest.id, layers, diagonal_layer(layers, lowest.id),
-                         folds, chains_g, chains_l, configurations[:keep], ties)
+                         folds, chains_g, chains_l, configurations, ties)
 
