@@ -128,3 +128,28 @@ def test_bench_towel_from_graphs_writes_the_issue_s_keys(tmp_path):
             "ms_per_frame"} <= set(b)
     assert b["n"] == len(list(FIXTURES.glob("towel-*"))) - len(
         [s for s in b["skipped"] if s["reason"] == "not held by a corner"])
+
+
+def test_a_corner_of_cloth_measures_a_right_angle_in_3d_on_a_tilted_towel():
+    from garment_perception.towel.grasp import corner_angle_3d
+    from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
+
+    # a square corner on a plane turned 60 degrees about the vertical: in the image the
+    # horizontal side is foreshortened by half, so the corner looks obtuse there
+    fx, cx, cy = 500.0, 160.0, 120.0
+    X = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]])  # corner, along x, along y (m)
+    cos, sin = np.cos(np.radians(60)), np.sin(np.radians(60))
+    pts3 = np.array([[x * cos, y, 1.0 + x * sin] for x, y in X])
+    pix = np.array([[fx * p[0] / p[2] + cx, fx * p[1] / p[2] + cy] for p in pts3])
+    yy, xx = np.mgrid[0:240, 0:320].astype(np.float64)
+    # depth of the tilted plane z = 1 + tan(60) x_c, x_c = (u - cx) z / fx
+    depth = 1.0 / (1.0 - np.tan(np.radians(60)) * (xx - cx) / fx)
+    depth[depth <= 0] = np.nan
+    e0 = TowelEdge(0, np.array([pix[0], pix[1]]), (0, 1))
+    e1 = TowelEdge(1, np.array([pix[0], pix[2]]), (0, 2))
+    g = EdgeGraph((e0, e1), (Junction(0, pix[0], (0, 1)), Junction(1, pix[1], (0,)),
+                             Junction(2, pix[2], (1,))))
+    K = [[fx, 0, cx], [0, fx, cy], [0, 0, 1]]
+    assert corner_angle_3d(g, g.junction(0), depth_m=depth, K=K, reach=30) == \
+        pytest.approx(90.0, abs=3)
+    assert np.isnan(corner_angle_3d(g, g.junction(1)))  # an edge's end: no angle

@@ -99,7 +99,7 @@ def _border_warning(mask: np.ndarray) -> tuple:
 
 def _finish(topology: TowelTopology, depth_m, K, mask, detection, warnings, seconds,
             t0) -> TowelAnalysis:
-    corners = visible_corners(topology)
+    corners = visible_corners(topology, depth_m=depth_m, K=K, mask=mask)
     proposals = grasp_proposals(topology, corners, depth_m=depth_m, K=K, mask=mask)
     if not topology.layers:
         warnings = (*warnings, "no triangular or quadrangular layer found: sides named "

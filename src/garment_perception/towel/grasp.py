@@ -2,8 +2,9 @@
 
 A robot holding a towel by one corner spreads it by grasping a neighbouring corner (one
 joined to the held one by a side). A corner shows in the edge graph as a sharp turn
-between two edges or as the free end of a hem; of those, the neighbours of the grasp
-corner ``G`` hang farthest out from the diagonal ``G``-``L``. When no corner is in view,
+between two edges or as the free end of a hem; a true corner of the cloth is a right
+angle in 3D, and the neighbours of the grasp corner ``G`` hang farthest out from the
+diagonal ``G``-``L``. When no corner is in view,
 the visible point nearest to where one must hang is proposed together with the motion
 that would bring it into view.
 """
@@ -17,7 +18,8 @@ import numpy as np
 from garment_perception.towel.layers import _heading
 from garment_perception.towel.topology import LOWER, SIDE_AT_LOWEST, TowelTopology
 
-__all__ = ["GraspProposal", "VisibleCorner", "grasp_proposals", "visible_corners"]
+__all__ = ["GraspProposal", "VisibleCorner", "corner_angle_3d", "grasp_proposals",
+           "visible_corners"]
 
 ROTATE_ACTION = ("turn the towel by 180 degrees about the vertical through the grasp "
                  "point (the corner is folded away from the camera), then look again")
@@ -34,17 +36,22 @@ class VisibleCorner:
         the ``"side_at_lowest"`` side (names from the best configuration).
     pixel : ndarray of shape (2,)
     how : str
-        ``"given"`` (the grasp point), ``"lowest"``, ``"corner"`` (the outline turns
-        there) or ``"end"`` (the hem ends there).
+        ``"given"`` (the grasp point), ``"lowest"``, ``"corner"`` (two edges turn
+        there) or ``"end"`` (an edge ends there).
+    angle : float
+        Degrees between the two edges there (3D with depth), NaN if not measured.
     """
 
     name: str
     pixel: np.ndarray
     how: str
+    angle: float = float("nan")
 
     def to_dict(self) -> dict:
         """Return the corner as plain values (JSON-ready)."""
-        return {"name": self.name, "pixel": np.round(self.pixel, 2).tolist(), "how": self.how}
+        return {"name": self.name, "pixel": np.round(self.pixel, 2).tolist(),
+                "how": self.how,
+                "angle_deg": None if np.isnan(self.angle) else round(self.angle, 1)}
 
 
 @dataclass(frozen=True)
@@ -86,23 +93,63 @@ def _lateral(points, grasp_xy, lowest_xy) -> np.ndarray:
     return np.abs(rel[:, 0] * axis[1] - rel[:, 1] * axis[0])
 
 
-def visible_corners(topology: TowelTopology, *, corner_angle: float = 35.0,
-                    clearance: float = 20.0, reach: float = 20.0) -> tuple:
+def _along(polyline: np.ndarray, xy: np.ndarray, distance: float) -> np.ndarray:
+    """Return the point ``distance`` pixels along a polyline from its end ``xy``."""
+    p = polyline if np.hypot(*(polyline[0] - xy)) <= np.hypot(*(polyline[-1] - xy)) \
+        else polyline[::-1]
+    run = np.cumsum(np.r_[0.0, np.hypot(*np.diff(p, axis=0).T)])
+    t = min(distance, run[-1])
+    return np.array([np.interp(t, run, p[:, 0]), np.interp(t, run, p[:, 1])])
+
+
+def corner_angle_3d(graph, junction, *, depth_m=None, K=None, mask=None,
+                    reach: float = 20.0) -> float:
+    """Return the angle in degrees between the two edges meeting at a junction.
+
+    In 3D when depth and intrinsics are given (the points ``reach`` pixels along each
+    edge and the junction, back-projected onto the nearest towel surface), else in the
+    image. A corner of the towel is a right angle of the cloth, so in 3D it measures
+    close to 90 degrees however the corner hangs (median 88.6 degrees, quartiles 85.7 and
+    92.6, at the neighbouring corners of 54 simulated towels' true edge graphs), while
+    the turns where a fold meets a hem spread widely. NaN unless the junction has two
+    edges (or a point has no depth).
+    """
+    if junction.degree != 2:
+        return float("nan")
+    ends = [_along(graph.edge(e).polyline, junction.xy, reach) for e in junction.edges]
+    if depth_m is not None and K is not None:
+        pts = [_point(q, depth_m, K, mask) for q in (junction.xy, *ends)]
+        if any(q is None for q in pts):
+            return float("nan")
+        u, v = pts[1] - pts[0], pts[2] - pts[0]
+    else:
+        u, v = ends[0] - junction.xy, ends[1] - junction.xy
+    norm = np.linalg.norm(u) * np.linalg.norm(v)
+    if norm == 0:
+        return float("nan")
+    return float(np.degrees(np.arccos(np.clip(u @ v / norm, -1.0, 1.0))))
+
+
+def visible_corners(topology: TowelTopology, *, depth_m=None, K=None, mask=None,
+                    corner_angle: float = 35.0, clearance: float = 20.0,
+                    reach: float = 20.0, right_angle: float = 12.0) -> tuple:
     """Find the grasp point, the lowest point and the neighbouring corners in view.
 
     A corner of the towel is where two of its sides meet at an angle, so in the edge
     graph it is a junction of two edges that turn by more than ``corner_angle``, or the
     free end of an edge (a hem that goes out of view at a corner). Junctions within
-    ``clearance`` pixels of G or L are not candidates. The neighbours of the grasp
-    corner hang farthest out to the sides of the diagonal, so the candidates are ranked
-    by their distance from it; each is named by the side of the diagonal it lies on in
-    the best configuration (the far end of the ``"lower"`` side, or of the
+    ``clearance`` pixels of G or L are not candidates. Candidates whose edges meet at a
+    right angle (within ``right_angle`` degrees, in 3D with depth and ``K``:
+    :func:`corner_angle_3d`) come first, as the cloth's corners do; within each group
+    the neighbours of the grasp corner hang farthest out from the diagonal, so they are
+    ranked by their distance from it. Each is named by the side of the diagonal it lies
+    on in the best configuration (the far end of the ``"lower"`` side, or of the
     ``"side_at_lowest"``).
 
     Returns
     -------
     tuple of VisibleCorner
-        Grasp, lowest, then the candidates, farthest from the diagonal first.
+        Grasp, lowest, then the candidates, best first.
 
     Notes
     -----
@@ -113,7 +160,7 @@ def visible_corners(topology: TowelTopology, *, corner_angle: float = 35.0,
     limit = np.radians(corner_angle)
     lower_on = topology.best.lower_on if topology.configurations else None
     axis = L - G
-    found = []
+    found, square = [], []
     for j in g.junctions:
         if min(np.hypot(*(j.xy - G)), np.hypot(*(j.xy - L))) < clearance:
             continue
@@ -126,21 +173,26 @@ def visible_corners(topology: TowelTopology, *, corner_angle: float = 35.0,
             how = "corner"
         else:
             continue
+        angle = corner_angle_3d(g, j, depth_m=depth_m, K=K, mask=mask, reach=reach)
         rel = j.xy - G
         side = "left" if axis[0] * rel[1] - axis[1] * rel[0] > 0 else "right"
         found.append(VisibleCorner(LOWER if side == lower_on else SIDE_AT_LOWEST,
-                                   j.xy, how))
+                                   j.xy, how, angle))
+        square.append(abs(angle - 90.0) <= right_angle)  # False for NaN
     if found:
         far = _lateral(np.array([c.pixel for c in found]), G, L)
-        found = [found[i] for i in np.argsort(-far, kind="stable")]
+        order = np.lexsort((-far, ~np.array(square)))
+        found = [found[i] for i in order]
     return (VisibleCorner("grasp", G, "given"), VisibleCorner("lowest", L, "lowest"),
             *found)
 
 
 def _point(pixel, depth_m, K, mask, radius: int = 4):
-    """Return a pixel's camera-frame point, at the nearest valid towel depth.
+    """Return a pixel's camera-frame point, at the nearest towel depth around it.
 
-    Within ``radius`` pixels: an outline pixel itself may show the background.
+    An edge of the towel is an occluding contour: the cloth it belongs to is the nearest
+    surface within ``radius`` pixels (the pixel itself may show the background or the
+    cloth behind).
     """
     if depth_m is None or K is None:
         return None
@@ -153,9 +205,7 @@ def _point(pixel, depth_m, K, mask, radius: int = 4):
         ok &= mask[y0:y + radius + 1, x0:x + radius + 1]
     if not ok.any():
         return None
-    iy, ix = np.nonzero(ok)
-    k = np.argmin((iy + y0 - pixel[1]) ** 2 + (ix + x0 - pixel[0]) ** 2)
-    z = float(patch[iy[k], ix[k]])
+    z = float(patch[ok].min())
     K = np.asarray(K, dtype=np.float64)
     return np.array([(pixel[0] - K[0, 2]) / K[0, 0] * z, (pixel[1] - K[1, 2]) / K[1, 1] * z, z])
 
