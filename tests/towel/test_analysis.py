@@ -131,13 +131,13 @@ def test_bench_towel_from_graphs_writes_the_issue_s_keys(tmp_path):
 
 
 def test_a_corner_of_cloth_measures_a_right_angle_in_3d_on_a_tilted_towel():
-    from garment_perception.towel.grasp import corner_angle_3d
     from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
+    from garment_perception.towel.grasp import corner_angle_3d
 
-    # a square corner on a plane turned 60 degrees about the vertical: in the image the
-    # horizontal side is foreshortened by half, so the corner looks obtuse there
+    # a square corner, its sides at 45 degrees, on a plane turned 60 degrees about the
+    # vertical: the image foreshortens the plane's x by half, so the corner looks acute
     fx, cx, cy = 500.0, 160.0, 120.0
-    X = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]])  # corner, along x, along y (m)
+    X = np.array([[0.0, 0.0], [0.07, 0.07], [-0.07, 0.07]])  # corner and its two sides
     cos, sin = np.cos(np.radians(60)), np.sin(np.radians(60))
     pts3 = np.array([[x * cos, y, 1.0 + x * sin] for x, y in X])
     pix = np.array([[fx * p[0] / p[2] + cx, fx * p[1] / p[2] + cy] for p in pts3])
@@ -152,4 +152,5 @@ def test_a_corner_of_cloth_measures_a_right_angle_in_3d_on_a_tilted_towel():
     K = [[fx, 0, cx], [0, fx, cy], [0, 0, 1]]
     assert corner_angle_3d(g, g.junction(0), depth_m=depth, K=K, reach=30) == \
         pytest.approx(90.0, abs=3)
+    assert corner_angle_3d(g, g.junction(0), reach=30) < 70  # in the image
     assert np.isnan(corner_angle_3d(g, g.junction(1)))  # an edge's end: no angle
