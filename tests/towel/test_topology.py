@@ -104,3 +104,24 @@ def test_a_graph_that_does_not_hang_is_an_error():
         towel_topology(g)
     with pytest.raises(TowelTopologyError, match="no grasp pixel"):
         towel_topology(EdgeGraph(g.edges, g.junctions))
+
+
+def test_layers_across_a_folding_axis_from_the_grasp_point_lie_on_opposite_halves():
+    from garment_perception.towel.topology import (
+        TopologyParameters,
+        opposite_sides,
+        rank_configurations,
+    )
+
+    # two triangles hanging from G (junction 0) sharing the fold edge 11
+    layers = [Layer((1, 0, 2), (10, 11, 12)), Layer((3, 0, 2), (13, 11, 14))]
+    assert opposite_sides(layers, folding_axes(layers), grasp=0) == [(0, 1)]
+    assert opposite_sides(layers, folding_axes(layers), grasp=9) == []
+    g_chains = (Chain(0, 1, (10,), 100.0, "left", 0.5, True),
+                Chain(0, 3, (13,), 120.0, "right", 0.5, True))
+    ranked, _ = rank_configurations(g_chains, (), frozenset(), TopologyParameters(),
+                                    apart=((0, 1),), keep=100)
+    for c in ranked:
+        a, b = c.edge_sides[10], c.edge_sides[13]
+        assert a == FOLD or a != b
+    assert len(ranked) == 2 * (9 - 2)  # upper/upper and side/side are ruled out

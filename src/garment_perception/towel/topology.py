@@ -425,7 +425,8 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
 
 
 def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
-                        params: TopologyParameters, *, keep: int = 20) -> tuple:
+                        params: TopologyParameters, *, apart: tuple = (),
+                        keep: int = 20) -> tuple:
     """Enumerate the configurations, apply the rules and score them by the indicators.
 
     Parameters
@@ -435,6 +436,9 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
     folds : frozenset of int
         Edges known to be folding axes (they make a chain a fold: a rule).
     params : TopologyParameters
+    apart : tuple of (int, int)
+        Pairs of indices into ``chains_g`` that must not be the same side (they bound
+        two layers on opposite halves: :func:`opposite_sides`).
     keep : int, default 20
         How many of the best configurations to return.
 
@@ -472,10 +476,17 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
                "unmirrored": unmirrored_indicator(on_lower, names), **shared}
         ind = {k: np.broadcast_to(np.asarray(v, float), len(names)) for k, v in ind.items()}
         scored.append((lower_on, lower, ind))
-    scores = np.concatenate([sum(w.get(k, 0.0) * v for k, v in ind.items())
+    allowed = np.ones(len(names), dtype=bool)
+    for a, b in apart:
+        allowed &= (names[:, a] != names[:, b]) | (names[:, a] == _FOLD)
+    if not allowed.any():  # the rules contradict each other: keep every configuration
+        allowed[:] = True
+    scores = np.concatenate([np.where(allowed, sum(w.get(k, 0.0) * v
+                                                   for k, v in ind.items()), -np.inf)
                              for _, _, ind in scored])
     order = np.argsort(-scores, kind="stable")
-    ties = int(np.sum(scores[order[0]] - scores < params.tie)) - 1
+    order = order[np.isfinite(scores[order])]
+    ties = int(np.sum(scores[order[0]] - scores[order] < params.tie)) - 1
     out = []
     for flat in order[:keep]:
         lower_on, lower, ind = scored[flat // len(names)]
@@ -555,7 +566,13 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     G = g.junction(grasp).xy
     chains_g = _chains(g, links, grasp, diag, G, p.reach, p.corner_angle)
     chains_l = _chains(g, links, lowest.id, diag, G, p.reach, p.corner_angle)
-    configurations, ties = rank_configurations(chains_g, chains_l, folds, p, keep=keep)
+    apart = []
+    for a, b in opposite_sides(layers, axes, grasp):
+        ca = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[a].edges)]
+        cb = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[b].edges)]
+        apart += [(i, k) for i in ca for k in cb if i != k]
+    configurations, ties = rank_configurations(chains_g, chains_l, folds, p,
+                                               apart=tuple(apart), keep=keep)
     return TowelTopology(g, grasp, lowest.id, layers, diagonal_layer(layers, lowest.id),
                          folds, chains_g, chains_l, configurations, ties)
 
