@@ -308,6 +308,10 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "corner_error_cm": float(np.median(cm)) if cm else None,
         "corners_found": float(np.mean([e <= 15 for e in px])) if px else 0.0,
         "grasp_success_rate": sum(r["grasp_success"] for r in rows) / n if n else 0.0,
+        "grasp_success_by_kind": {
+            kind: [sum(r["proposal_kind"] == kind for r in rows),
+                   sum(r["grasp_success"] for r in rows if r["proposal_kind"] == kind)]
+            for kind in sorted({r["proposal_kind"] for r in rows} - {None})},
         "ms_per_frame": 1000 * float(np.median([t["total"] for t in timings]))
         if timings else 0.0,
         "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},

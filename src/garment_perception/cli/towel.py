@@ -96,12 +96,14 @@ def bench_towel(
     stages = ", ".join(f"{k} {v:.1f}" for k, v in r["ms_per_stage"].items() if k != "total")
     err = "-" if r["corner_error_px"] is None else \
         f"{r['corner_error_px']:.1f} px / {r['corner_error_cm']:.1f} cm"
+    kinds = ", ".join(f"as {k} {hit}/{n}" for k, (n, hit) in
+                      r["grasp_success_by_kind"].items())
     console.print(f"{r['n']} towels from {source}: sides at the lowest point right "
                   f"{r['topology_correct']}/{r['n']} ({r['ties']} ties), all chains at G "
                   f"and L right {r['strict_correct']}/{r['n']}, chains at G "
                   f"{100 * r['grasp_chain_rate']:.1f}%; corner error {err} "
                   f"({100 * r['corners_found']:.0f}% of visible neighbours found); first "
-                  f"grasp within 5 cm {100 * r['grasp_success_rate']:.1f}%; "
+                  f"grasp within 5 cm {100 * r['grasp_success_rate']:.1f}% ({kinds}); "
                   f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms); "
                   f"{len(r['skipped'])} skipped, {len(r['failures'])} failed",
                   highlight=False)

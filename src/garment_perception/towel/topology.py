@@ -36,8 +36,10 @@ Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
   it folds (folds usually start near the grasp point);
 - :func:`length_indicator` -- the upper side is the shorter one at ``G``.
 
-The indicator weights of :class:`TopologyParameters` were chosen on simulated training
-towels (see BENCHMARKS.md); the report combines its indicators by hand.
+The report combines its indicators by hand; here they are summed with the weights of
+:class:`TopologyParameters` (set by hand, then checked on the development set of
+simulated towels: there the diagonal angle decides the lower side and the others mostly
+break ties; varying them changed the result by at most one towel in 55).
 """
 
 from __future__ import annotations
@@ -122,6 +124,11 @@ class TopologyParameters:
     ----------
     grasp_radius : float, default 15
         Pixels: junctions this close to the grasp point are the grasp point.
+    aim : float, default 25
+        Degrees: a free upper end pointing this close to the grasp point is extended to
+        it (:func:`~garment_perception.towel.layers.attach_to_grasp`).
+    extend_reach : float or None, default None
+        Pixels: only free ends this close are extended (None: any).
     corner_angle : float, default 35
         Degrees: two edges meeting at a smaller turn are one side, not a corner.
     reach : float, default 30
@@ -388,9 +395,10 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
     ``diagonal`` is the unit vector from G to L. Outermost = the smallest and largest
     signed angle to the diagonal's direction away from ``start``. At G a chain's side is
     that of its far end seen along G -> L. At L a chain is read as the towel side it
-    starts: its side is that of its first stretch, and its angle and length are those of
-    the side walked from L until it turns (:func:`walk_side`), which runs on through the
-    junctions where folds touch it.
+    starts: its side and angle are those of its first stretch, its length that of the
+    side walked from L until it turns (:func:`walk_side`), which runs on through the
+    junctions where folds touch it. (The angle of the walked side's chord instead was
+    worse on the development towels' depth: 28 against 30 of 46.)
     """
     xy0 = graph.junction(start).xy
     at_grasp = np.hypot(*(xy0 - grasp_xy)) < 1e-9
@@ -409,12 +417,9 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
             far = graph.junction(end).xy - grasp_xy
         else:
             far = d
-            stop, how, walked = walk_side(graph, start, edges[0], corner_angle=corner_angle,
-                                          stop_xy=grasp_xy)
-            chord = graph.junction(stop).xy - xy0
+            walked = walk_side(graph, start, edges[0], corner_angle=corner_angle,
+                               stop_xy=grasp_xy)[2]
             length = float(sum(graph.edge(e).length for e in walked))
-            if how != "grasp" and np.hypot(*chord) > 0:
-                angle = float(np.arccos(np.clip(chord @ away / np.hypot(*chord), -1, 1)))
         # image x grows to the right and y down: along G -> L, cross > 0 is the left
         cross = diagonal[0] * far[1] - diagonal[1] * far[0]
         found.append((signed, end, tuple(edges), length, _LEFT if cross > 0 else _RIGHT,
