@@ -416,21 +416,12 @@ def _demo_grammar(out: Path) -> None:
 
 def _demo_towel(out: Path) -> None:
     """Read a generated depth image of a towel hanging by a corner, one corner folded over."""
-    import cv2
-    import numpy as np
-
+    from garment_perception.datasets.synthetic import hanging_towel_depth
     from garment_perception.draw import draw_towel, save_image
     from garment_perception.towel import analyse_towel
 
-    K = np.array([[570.3, 0, 319.5], [0, 570.3, 239.5], [0, 0, 1]])
-    depth = np.zeros((480, 640), np.uint16)
-    # the towel's right corner (500, 300) folded over along (441, 215)-(420, 372): the
-    # body keeps the rest, the flap (the corner reflected across the fold) lies in front
-    body = np.array([[320, 40], [170, 210], [345, 440], [420, 372], [441, 215]], np.int32)
-    flap = np.array([[441, 215], [420, 372], [362, 282]], np.int32)
-    cv2.fillPoly(depth, [body], 1000)
-    cv2.fillPoly(depth, [flap], 960)
-    result = analyse_towel(depth, K, (320, 40))
+    depth, K, grasp = hanging_towel_depth()
+    result = analyse_towel(depth, K, grasp)
     save_image(out / "towel.png", draw_towel(depth, result))
     first = result.proposals[0]
     console.print(f"towel: {len(result.topology.graph.edges)} edges, "
@@ -446,4 +437,5 @@ from garment_perception.cli import folding as _folding  # noqa: E402, F401
 from garment_perception.cli import grammar as _grammar  # noqa: E402, F401
 from garment_perception.cli import live as _live  # noqa: E402, F401
 from garment_perception.cli import recognition as _recognition  # noqa: E402, F401
+from garment_perception.cli import serve as _serve  # noqa: E402, F401
 from garment_perception.cli import towel as _towel  # noqa: E402, F401

@@ -15,8 +15,8 @@ import numpy as np
 
 from garment_perception.datasets.manifest import Dataset
 
-__all__ = ["SHAPE_CLASSES", "garment_outline", "render_mask", "synthetic_shape",
-           "write_synthetic_dataset"]
+__all__ = ["SHAPE_CLASSES", "garment_outline", "hanging_towel_depth", "render_mask",
+           "synthetic_shape", "write_synthetic_dataset"]
 
 SHAPE_CLASSES = ("tshirt", "longsleeve", "trousers", "shorts", "skirt", "towel")
 
@@ -177,3 +177,36 @@ def write_synthetic_dataset(folder, *, per_class: int = 8, seed: int = 0,
         writer.writerow(["file", "label"])
         writer.writerows(zip(files, labels, strict=True))
     return Dataset(root, tuple(files), tuple(labels))
+
+
+def hanging_towel_depth() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Draw a depth image of a flat towel hanging by a corner, one corner folded over.
+
+    The towel is a quadrangle at 1 m; its right corner is folded over along a line from
+    one side to the other, so the flap (the corner reflected across the fold) lies 4 cm
+    in front. No physics: for the demo, the viewer's samples and quick checks (the
+    simulator, ``garment simulate``, makes realistic towels).
+
+    Returns
+    -------
+    depth : ndarray of shape (480, 640), uint16
+        Millimetres, 0 where there is no towel.
+    K : ndarray of shape (3, 3)
+        The intrinsics of a 640 x 480 depth camera.
+    grasp : ndarray of shape (2,)
+        The held corner ``(x, y)`` in pixels.
+
+    Examples
+    --------
+    >>> depth, K, grasp = hanging_towel_depth()
+    >>> depth.shape, int(depth.max()), grasp.tolist()
+    ((480, 640), 1000, [320.0, 40.0])
+    """
+    K = np.array([[570.3, 0, 319.5], [0, 570.3, 239.5], [0, 0, 1]])
+    depth = np.zeros((480, 640), np.uint16)
+    # corner (500, 300) folded over along (441, 215)-(420, 372)
+    body = np.array([[320, 40], [170, 210], [345, 440], [420, 372], [441, 215]], np.int32)
+    flap = np.array([[441, 215], [420, 372], [362, 282]], np.int32)
+    cv2.fillPoly(depth, [body], 1000)
+    cv2.fillPoly(depth, [flap], 960)
+    return depth, K, np.array([320.0, 40.0])

@@ -12,7 +12,8 @@ import numpy as np
 from garment_perception.errors import InvalidDepthError
 from garment_perception.imaging.segmentation import clean_mask
 
-__all__ = ["depth_to_metres", "depth_band_mask", "back_project", "read_intrinsics"]
+__all__ = ["depth_to_metres", "depth_band_mask", "back_project", "intrinsics_from_dict",
+           "read_intrinsics"]
 
 
 def depth_to_metres(depth) -> np.ndarray:
@@ -142,6 +143,46 @@ def back_project(pixels, depth_m, K) -> np.ndarray:
     return np.column_stack([x, y, z])
 
 
+def intrinsics_from_dict(data, *, where: str = "intrinsics") -> np.ndarray:
+    """Camera intrinsics from a parsed JSON object: ``{"K": [[...], ...]}`` or fx, fy, cx, cy.
+
+    Parameters
+    ----------
+    data : dict
+    where : str
+        Named in the error message (a file name, a form field).
+
+    Returns
+    -------
+    ndarray of shape (3, 3), float64
+
+    Raises
+    ------
+    InvalidDepthError
+        If neither form is there, or K is not 3 x 3 with positive finite focal lengths.
+
+    Examples
+    --------
+    >>> intrinsics_from_dict({"fx": 500, "fy": 500, "cx": 320, "cy": 240})[0].tolist()
+    [500.0, 0.0, 320.0]
+    """
+    try:
+        if isinstance(data, dict) and "K" in data:
+            K = np.asarray(data["K"], dtype=np.float64)
+        elif isinstance(data, dict) and {"fx", "fy", "cx", "cy"} <= set(data):
+            K = np.array([[data["fx"], 0, data["cx"]], [0, data["fy"], data["cy"]],
+                          [0, 0, 1.0]], dtype=np.float64)
+        else:
+            raise InvalidDepthError(f"{where}: intrinsics need 'K' or fx, fy, cx, cy")
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, InvalidDepthError):
+            raise
+        raise InvalidDepthError(f"{where}: intrinsics are not numbers ({exc})") from None
+    if K.shape != (3, 3) or not np.isfinite(K).all() or K[0, 0] <= 0 or K[1, 1] <= 0:
+        raise InvalidDepthError(f"{where}: K must be a 3 x 3 matrix with positive fx, fy")
+    return K
+
+
 def read_intrinsics(path) -> np.ndarray:
     """Read camera intrinsics from JSON: ``{"K": [[...], [...], [...]]}`` or fx, fy, cx, cy.
 
@@ -156,12 +197,4 @@ def read_intrinsics(path) -> np.ndarray:
         data = json.loads(Path(path).read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise InvalidDepthError(f"{path}: cannot read intrinsics ({exc})") from None
-    if "K" in data:
-        K = np.asarray(data["K"], dtype=np.float64)
-    elif {"fx", "fy", "cx", "cy"} <= set(data):
-        K = np.array([[data["fx"], 0, data["cx"]], [0, data["fy"], data["cy"]], [0, 0, 1.0]])
-    else:
-        raise InvalidDepthError(f"{path}: intrinsics need 'K' or fx, fy, cx, cy")
-    if K.shape != (3, 3) or not np.isfinite(K).all() or K[0, 0] <= 0 or K[1, 1] <= 0:
-        raise InvalidDepthError(f"{path}: K must be a 3 x 3 matrix with positive fx, fy")
-    return K
+    return intrinsics_from_dict(data, where=str(path))
