@@ -24,3 +24,8 @@ collect_ignore = []
 if importlib.util.find_spec("newton") is None:
     collect_ignore += ["src/garment_perception/sim/cloth.py",
                        "src/garment_perception/sim/scenarios.py"]
+
+# The viewer is an optional extra too: without FastAPI its application module is not
+# collected, and tests/viewer skips.
+if importlib.util.find_spec("fastapi") is None:
+    collect_ignore += ["src/garment_perception/viewer/app.py"]
