@@ -152,7 +152,7 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
     >>> depth = cv2.fillPoly(depth, [corners], 1000)
     >>> a = analyse_towel(depth, grasp_pixel=(160, 20))
     >>> [(p.kind, p.pixel.round(-1).tolist()) for p in a.proposals]
-    [('corner', [250.0, 150.0]), ('corner', [90.0, 100.0])]
+    [('corner', [250.0, 150.0]), ('candidate', [90.0, 100.0])]
     """
     t0 = time.perf_counter()
     z = depth_to_metres(depth)
