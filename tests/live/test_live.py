@@ -77,3 +77,26 @@ def test_live_and_bench_live_commands(tmp_path):
     result = json.loads(out.read_text())
     assert set(result["methods"]) == {"idsc", "opencv-sc"} and result["size"] == [640, 480]
     assert result["methods"]["idsc"]["fps"] > 0 and "opencv-sc" in result["ratio"]
+
+
+def test_the_towel_loop_reads_depth_frames_and_reports_bad_ones(tmp_path):
+    from garment_perception.datasets.synthetic import hanging_towel_depth
+    from garment_perception.live import TowelLoop
+
+    depth, K, grasp = hanging_towel_depth()
+    loop = TowelLoop(K, grasp)
+    good = loop.process(depth)
+    assert good.label == "corner" and good.analysis.proposals[0].point is not None
+    picture = TowelLoop.draw(depth, good, fps=30.0)
+    assert picture.shape == (480, 640, 3)
+    for bad in (np.zeros((48, 64), np.uint16), np.zeros((48, 64, 3), np.uint8)):
+        r = loop.process(bad)
+        assert r.label is None and r.message and r.analysis is None
+        assert TowelLoop.draw(bad, r).shape[:2] == (48, 64)
+    # the command on a folder of depth frames
+    for k in range(3):
+        cv2.imwrite(str(tmp_path / f"{k}.png"), depth)
+    r = runner.invoke(app, ["live", "--task", "towel", "--source", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert "3 frames" in r.output and "corner 3" in r.output
+    assert "error:" in runner.invoke(app, ["live", "--task", "dance"]).output

@@ -169,3 +169,25 @@ def test_a_live_source_streams_processed_frames(tmp_path):
             assert stats["frames"] == 14 and stats["fps"] > 0 and not stats["streaming"]
     finally:
         server.should_exit = True
+
+
+def test_a_live_depth_source_streams_the_towel_analysis(tmp_path):
+    import httpx
+
+    from garment_perception.bench.viewer import serve_in_thread
+    from garment_perception.datasets.synthetic import hanging_towel_depth
+    from garment_perception.viewer.app import ViewerSettings, create_app
+
+    depth, _, _ = hanging_towel_depth()
+    for k in range(4):
+        cv2.imwrite(str(tmp_path / f"{k:03d}.png"), depth)
+    server, url = serve_in_thread(create_app(ViewerSettings(source=str(tmp_path),
+                                                            live_task="towel")))
+    try:
+        with httpx.Client(base_url=url, timeout=60) as c:
+            with c.stream("GET", "/api/live.mjpg") as r:
+                data = b"".join(r.iter_bytes())
+            assert data.count(b"--frame") == 4
+            assert c.get("/api/live/stats").json()["label"] == "corner"
+    finally:
+        server.should_exit = True

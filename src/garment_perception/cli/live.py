@@ -28,7 +28,10 @@ def _frames(source: str | None, n: int):
 @_one_line_errors
 def live_command(
     source: str = typer.Option(None, help=SOURCE_HELP),
-    task: str = typer.Option("classify", help="classify (the only live task so far)."),
+    task: str = typer.Option("classify", help="classify (garment type), or towel (a "
+                             "hanging towel in depth frames: sides and where to grasp)."),
+    intrinsics: Path = typer.Option(None, "--intrinsics", help="towel: camera intrinsics "
+                                    "JSON, for the 3D grasp points."),
     prototypes: str = typer.Option("flat", help=PROTOTYPES_HELP),
     out: Path = typer.Option(None, help="Write the annotated frames as a video (.mp4)."),
     show: bool = typer.Option(False, "--show", help="Show an OpenCV window (q quits)."),
@@ -36,17 +39,28 @@ def live_command(
     background_frames: int = typer.Option(10, help="Colour sources: empty frames first, "
                                           "to learn the background."),
 ):
-    """Run segmentation and classification frame by frame; headless unless --show."""
+    """Run a task frame by frame (classification, or a hanging towel); headless unless --show."""
     import cv2
 
-    from garment_perception.live import LiveLoop, open_source
+    from garment_perception.live import LiveLoop, TowelLoop, open_source
     from garment_perception.live.synthetic import synthetic_stream
 
-    if task != "classify":
-        raise ValueError(f"task must be 'classify', got {task!r}")
-    loop = LiveLoop(_prototypes(prototypes), background_frames=background_frames)
-    stream = ((f for f, _ in synthetic_stream(frames or 160)) if source is None
-              else open_source(source, limit=frames))
+    if task == "classify":
+        loop = LiveLoop(_prototypes(prototypes), background_frames=background_frames)
+        stream = ((f for f, _ in synthetic_stream(frames or 160)) if source is None
+                  else open_source(source, limit=frames))
+    elif task == "towel":
+        from garment_perception.datasets.synthetic import hanging_towel_depth
+        from garment_perception.imaging.depth import read_intrinsics
+
+        depth, K, grasp = hanging_towel_depth()
+        if source is None:  # the generated towel, frame after frame
+            loop, stream = TowelLoop(K, grasp), (depth for _ in range(frames or 60))
+        else:
+            K = read_intrinsics(intrinsics) if intrinsics is not None else None
+            loop, stream = TowelLoop(K), open_source(source, limit=frames)
+    else:
+        raise ValueError(f"--task must be classify or towel, got {task!r}")
     writer, fps, counts, t_last = None, None, {}, time.perf_counter()
     n = 0
     try:

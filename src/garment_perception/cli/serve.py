@@ -17,6 +17,8 @@ def serve_command(
     port: int = typer.Option(8000, help="Port."),
     source: str = typer.Option(None, help="Live source for the page's stream: a video "
                                "file, an image folder, a camera index or 'realsense'."),
+    live_task: str = typer.Option("classify", help="What the live stream runs: classify, "
+                                  "or towel (depth sources)."),
     max_upload_mb: int = typer.Option(20, help="Largest request body, MiB."),
     max_megapixels: float = typer.Option(25.0, help="Largest image accepted."),
     jobs: int = typer.Option(2, help="Tasks run at once."),
@@ -31,9 +33,11 @@ def serve_command(
                                      "'garment-perception[viewer]'") from None
     from garment_perception.viewer.app import ViewerSettings, create_app
 
+    if live_task not in ("classify", "towel"):
+        raise ValueError(f"--live-task must be classify or towel, got {live_task!r}")
     settings = ViewerSettings(max_upload_bytes=max_upload_mb * 2 ** 20,
                               max_pixels=int(max_megapixels * 1e6), max_jobs=jobs,
-                              source=source)
+                              source=source, live_task=live_task)
     if host not in ("127.0.0.1", "localhost", "::1"):
         console.print(f"warning: serving on {host}: every machine that reaches it can "
                       "upload images and run tasks", highlight=False)

@@ -2,5 +2,6 @@
 
 from garment_perception.live.loop import FrameResult, LiveLoop
 from garment_perception.live.sources import open_source
+from garment_perception.live.towel import TowelFrame, TowelLoop
 
-__all__ = ["FrameResult", "LiveLoop", "open_source"]
+__all__ = ["FrameResult", "LiveLoop", "TowelFrame", "TowelLoop", "open_source"]

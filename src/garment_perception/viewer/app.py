@@ -57,7 +57,9 @@ class ViewerSettings:
         The live source (``garment serve --source``): a video file, an image folder, a
         camera index or ``"realsense"``. Chosen at launch: a request cannot name one.
     prototypes : str, default "flat"
-        The shipped prototype set for the live loop.
+        The shipped prototype set for the live classification.
+    live_task : str, default "classify"
+        What the live stream runs: ``"classify"``, or ``"towel"`` for depth sources.
     """
 
     max_upload_bytes: int = 20 * 2 ** 20
@@ -67,6 +69,7 @@ class ViewerSettings:
     max_waiting: int = 32
     source: str | None = None
     prototypes: str = "flat"
+    live_task: str = "classify"
 
 
 def encode_png(image: np.ndarray) -> bytes:
@@ -375,11 +378,12 @@ class _LiveState:
                 "frames": self.frames_done, "fps": round(self.fps, 2), "label": self.label}
 
     def frames(self):
-        from garment_perception.live import LiveLoop, open_source
+        from garment_perception.live import LiveLoop, TowelLoop, open_source
         from garment_perception.recognition import default_prototypes
 
         try:
-            loop = LiveLoop(default_prototypes(self.settings.prototypes))
+            loop = (TowelLoop() if self.settings.live_task == "towel"
+                    else LiveLoop(default_prototypes(self.settings.prototypes)))
             last = time.perf_counter()
             for frame in open_source(self.settings.source):
                 result = loop.process(frame)
@@ -389,7 +393,7 @@ class _LiveState:
                 last = now
                 self.frames_done += 1
                 self.label = result.label
-                picture = LiveLoop.draw(frame, result, self.fps)
+                picture = loop.draw(frame, result, self.fps)
                 ok, buf = cv2.imencode(".jpg", cv2.cvtColor(picture, cv2.COLOR_RGB2BGR))
                 if ok:
                     yield (b"--frame\r\nContent-Type: image/jpeg\r\n\r\n" + buf.tobytes()
