@@ -20,6 +20,7 @@ from garment_perception.errors import GarmentPerceptionError
 from garment_perception.imaging import read_image
 from garment_perception.towel.edges import EdgeParameters, detect_towel_edges
 from garment_perception.towel.graph import read_edge_graph
+from garment_perception.towel.grasp import _point
 from garment_perception.towel.topology import (
     FOLD,
     LOWER,
@@ -230,8 +231,6 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
 
 
 def _point_of(pixel, depth_m, K):
-    from garment_perception.towel.grasp import _point
-
     return _point(pixel, depth_m, K, None)
 
 
