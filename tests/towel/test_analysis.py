@@ -118,14 +118,17 @@ def test_cli_towel_bad_input_is_one_line(tmp_path):
     one_line_error(runner.invoke(app, ["towel", str(tmp_path / "g.json"), "--from-graph"]))
 
 
-def test_bench_towel_from_graphs_writes_the_issue_s_keys(tmp_path):
+@pytest.mark.parametrize("kinds", [[], ["--with-kinds"]])
+def test_bench_towel_from_graphs_writes_the_issue_s_keys(tmp_path, kinds):
     out = tmp_path / "b.json"
     r = runner.invoke(app, ["bench", "towel", "--data", str(FIXTURES), "--from-graph",
-                            "--json", str(out)])
+                            *kinds, "--json", str(out)])
     assert r.exit_code == 0, r.output
     b = json.loads(out.read_text())
     assert {"n", "topology_correct", "ties", "corner_error_px", "grasp_success_rate",
-            "ms_per_frame"} <= set(b)
+            "ms_per_frame", "grasp_any_rate", "neighbour_visible_rate"} <= set(b)
+    assert b["with_kinds"] == bool(kinds)
+    assert b["grasp_success_rate"] <= b["grasp_any_rate"]
     assert b["n"] == len(list(FIXTURES.glob("towel-*"))) - len(
         [s for s in b["skipped"] if s["reason"] == "not held by a corner"])
 
@@ -154,3 +157,30 @@ def test_a_corner_of_cloth_measures_a_right_angle_in_3d_on_a_tilted_towel():
         pytest.approx(90.0, abs=3)
     assert corner_angle_3d(g, g.junction(0), reach=30) < 70  # in the image
     assert np.isnan(corner_angle_3d(g, g.junction(1)))  # an edge's end: no angle
+
+
+def test_the_report_s_protocol_gives_edges_and_junctions_without_labels():
+    from garment_perception.bench.towel import without_kinds
+
+    g = read_edge_graph(next(FIXTURES.glob("towel-*")) / "edge_graph.json")
+    assert {e.kind for e in g.edges} >= {"hem"}
+    bare = without_kinds(g)
+    assert {e.kind for e in bare.edges} == {None} and {e.side for e in bare.edges} == {None}
+    assert [e.polyline.tolist() for e in bare.edges] == [e.polyline.tolist() for e in g.edges]
+
+
+def test_a_junction_on_a_labelled_fold_is_no_corner_to_grasp():
+    from dataclasses import replace
+
+    from garment_perception.towel.graph import EdgeGraph
+
+    G, N1, L, N2 = [160, 20], [90, 100], [170, 220], [250, 150]
+    crease = [[90, 100], [60, 140]]  # a fold ending free beside the corner N1
+    g = _graph_from_polylines([np.array(s, float) for s in
+                               ([G, N1], [N1, L], [L, N2], [N2, G], crease)], 2.0, G)
+    ends = lambda e: sorted(np.round(e.ends).astype(int).tolist())  # noqa: E731
+    assert any(np.allclose(c.pixel, [60, 140]) for c in analyse_edge_graph(g).corners)
+    labelled = EdgeGraph(tuple(replace(e, kind="fold") if ends(e) == sorted(crease)
+                               else e for e in g.edges), g.junctions, g.grasp_pixel)
+    corners = analyse_edge_graph(labelled).corners
+    assert not any(np.allclose(c.pixel, [60, 140]) for c in corners)

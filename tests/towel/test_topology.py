@@ -125,3 +125,29 @@ def test_layers_across_a_folding_axis_from_the_grasp_point_lie_on_opposite_halve
         a, b = c.edge_sides[10], c.edge_sides[13]
         assert a == FOLD or a != b
     assert len(ranked) == 2 * (9 - 2)  # upper/upper and side/side are ruled out
+
+
+def _label_folds(graph, *polylines):
+    """The graph with the edges drawn along ``polylines`` labelled as folds."""
+    from dataclasses import replace
+
+    ends = [{tuple(np.round(p, 6)) for p in np.asarray(q, float)} for q in polylines]
+    edges = tuple(replace(e, kind="fold") if {tuple(np.round(p, 6)) for p in e.ends} in ends
+                  else e for e in graph.edges)
+    return EdgeGraph(edges, graph.junctions, graph.grasp_pixel, graph.image_size)
+
+
+def test_an_edge_the_graph_labels_as_a_fold_is_a_fold_and_not_the_outline():
+    # a crease leaving L further out than the side L-N1: drawn alone it looks like the
+    # outline at L; labelled as a fold it leaves the sides at L to L-N1 and L-N2
+    G, N1, L, N2 = [100, 0], [40, 60], [110, 200], [200, 150]
+    P = [10, 150]
+    plain = towel_topology(_towel(G, N1, L, N2, [L, P]))
+    key = lambda a, b: frozenset((tuple(a), tuple(b)))  # noqa: E731
+    assert _names(plain)[key(L, P)] != FOLD and _names(plain)[key(N1, L)] == FOLD
+    labelled = towel_topology(_label_folds(_towel(G, N1, L, N2, [L, P]), [L, P]))
+    names = _names(labelled)
+    assert names[key(L, P)] == FOLD
+    assert names[key(L, N2)] == LOWER and names[key(N1, L)] == SIDE_AT_LOWEST
+    assert all(not c.outer for c in labelled.chains_at_lowest
+               if set(c.edges) & labelled.folds)

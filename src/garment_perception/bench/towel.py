@@ -11,6 +11,7 @@ measured stage by stage.
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,7 @@ from scipy.spatial import cKDTree
 from garment_perception.errors import GarmentPerceptionError
 from garment_perception.imaging import read_image
 from garment_perception.towel.edges import EdgeParameters, detect_towel_edges
-from garment_perception.towel.graph import read_edge_graph
+from garment_perception.towel.graph import EdgeGraph, read_edge_graph
 from garment_perception.towel.grasp import _point
 from garment_perception.towel.topology import (
     FOLD,
@@ -30,7 +31,7 @@ from garment_perception.towel.topology import (
 )
 
 __all__ = ["sample_polylines", "edge_agreement", "run_edge_benchmark", "side_names",
-           "neighbour_corners", "score_towel", "run_towel_benchmark"]
+           "neighbour_corners", "score_towel", "run_towel_benchmark", "without_kinds"]
 
 
 def sample_polylines(polylines, step: float = 2.0) -> np.ndarray:
@@ -193,7 +194,9 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
         named right: upper, side at the grasp point or fold), ``strict_correct`` (both),
         ``ties``, ``corner_errors_px`` / ``corner_errors_m`` (each true visible neighbour
         corner to the nearest found one), ``grasp_success`` (the first proposal within
-        ``reach_m`` of a true neighbouring corner, in 3D) and ``proposal_kind``.
+        ``reach_m`` of a true neighbouring corner, in 3D), ``proposal_kind``,
+        ``grasp_any`` (some proposal within ``reach_m``: what a perfect ranking of the
+        proposals would reach) and ``neighbour_visible`` (a neighbouring corner in view).
     """
     names = side_names(meta)
     labels = _TruthLabels(truth, names, tolerance)
@@ -215,19 +218,27 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
         p3 = _point_of(near.pixel, depth_m, K)
         if p3 is not None:
             err_m.append(float(np.linalg.norm(p3 - xyz)))
-    success = False
-    if analysis.proposals:
-        first = analysis.proposals[0]
-        p3 = first.point if first.point is not None else _point_of(first.pixel, depth_m, K)
-        success = p3 is not None and min(
-            float(np.linalg.norm(p3 - xyz)) for _, xyz, _ in truth_corners) <= reach_m
+    hits = []
+    for proposal in analysis.proposals:
+        p3 = proposal.point if proposal.point is not None \
+            else _point_of(proposal.pixel, depth_m, K)
+        hits.append(p3 is not None and min(
+            float(np.linalg.norm(p3 - xyz)) for _, xyz, _ in truth_corners) <= reach_m)
     return {"topology_correct": bool(outer) and all(at_lowest),
             "grasp_chains": len(at_grasp), "grasp_chains_correct": int(sum(at_grasp)),
             "strict_correct": bool(outer) and all(at_lowest) and all(at_grasp),
             "ties": topo.ties, "layers": len(topo.layers),
             "corner_errors_px": err_px, "corner_errors_m": err_m,
-            "grasp_success": bool(success),
-            "proposal_kind": analysis.proposals[0].kind if analysis.proposals else None}
+            "grasp_success": bool(hits and hits[0]),
+            "proposal_kind": analysis.proposals[0].kind if analysis.proposals else None,
+            "grasp_any": any(hits),
+            "neighbour_visible": any(visible for _, _, visible in truth_corners)}
+
+
+def without_kinds(graph: EdgeGraph) -> EdgeGraph:
+    """Return the graph with its hem and fold labels (and true sides) removed."""
+    edges = tuple(replace(e, kind=None, side=None) for e in graph.edges)
+    return EdgeGraph(edges, graph.junctions, graph.grasp_pixel, graph.image_size)
 
 
 def _point_of(pixel, depth_m, K):
@@ -235,7 +246,8 @@ def _point_of(pixel, depth_m, K):
 
 
 def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False,
-                        tolerance: float = 5.0, params=None) -> dict:
+                        with_kinds: bool = False, tolerance: float = 5.0,
+                        params=None) -> dict:
     """Run the whole towel analysis on a folder of simulated hanging towels.
 
     Parameters
@@ -247,6 +259,10 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         junctions given) instead of the depth image.
     noisy : bool
         Depth through the sensor-noise model (ignored with ``from_graph``).
+    with_kinds : bool
+        With ``from_graph``: keep the graph's hem and fold labels. Without, the graph
+        gives edges and junctions only, as in the report's protocol (its hand-drawn
+        edges did not say which were folds).
     tolerance : float
         Pixels: a found edge takes the side of the true edge this close.
     params : TopologyParameters, optional
@@ -258,6 +274,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         ``strict_correct``, ``grasp_chain_rate``, ``corner_error_px`` and
         ``corner_error_cm`` (medians), ``corners_found`` (share of visible true
         neighbour corners within 15 px of a found one), ``grasp_success_rate``,
+        ``grasp_success_by_kind``, ``grasp_any_rate`` (some proposal within 5 cm),
+        ``neighbour_visible_rate`` (a neighbouring corner in view),
         ``ms_per_frame`` (median), ``ms_per_stage``, ``per_towel``, ``skipped`` (not
         held by a corner) and ``failures``.
     """
@@ -278,7 +296,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
             K = np.asarray(meta["camera"]["K"], dtype=np.float64)
             exact = depth_to_metres(read_image(sample / "depth_mm.png"))
             if from_graph:
-                analysis = analyse_edge_graph(truth, depth=exact, K=K, params=params)
+                given = truth if with_kinds else without_kinds(truth)
+                analysis = analyse_edge_graph(given, depth=exact, K=K, params=params)
                 depth_m = exact
             else:
                 name = "depth_noisy_mm.png" if noisy else "depth_mm.png"
@@ -297,6 +316,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     stages = list(timings[0]) if timings else []
     return {
         "n": n, "from_graph": from_graph, "noisy": noisy and not from_graph,
+        "with_kinds": with_kinds and from_graph,
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
         "ties": sum(r["ties"] > 0 for r in rows),
@@ -311,6 +331,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
             kind: [sum(r["proposal_kind"] == kind for r in rows),
                    sum(r["grasp_success"] for r in rows if r["proposal_kind"] == kind)]
             for kind in sorted({r["proposal_kind"] for r in rows} - {None})},
+        "grasp_any_rate": sum(r["grasp_any"] for r in rows) / n if n else 0.0,
+        "neighbour_visible_rate": sum(r["neighbour_visible"] for r in rows) / n if n else 0.0,
         "ms_per_frame": 1000 * float(np.median([t["total"] for t in timings]))
         if timings else 0.0,
         "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},

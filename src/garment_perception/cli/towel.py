@@ -86,13 +86,16 @@ def bench_towel(
                                     "simulator's edge graphs (the report's protocol)."),
     noisy: bool = typer.Option(False, "--noisy", help="Use the depth through the "
                                "sensor-noise model."),
+    with_kinds: bool = typer.Option(False, "--with-kinds", help="With --from-graph, "
+                                    "keep the graphs' hem and fold labels."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
 ):
     """Topology, corners and grasp proposals against the simulator's ground truth."""
     from garment_perception.bench.towel import run_towel_benchmark
 
-    r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy)
-    source = "edge graphs" if from_graph else f"{'noisy' if noisy else 'exact'} depth"
+    r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy, with_kinds=with_kinds)
+    source = ("edge graphs" + (" with hem and fold labels" if r["with_kinds"] else "")
+              if from_graph else f"{'noisy' if noisy else 'exact'} depth")
     stages = ", ".join(f"{k} {v:.1f}" for k, v in r["ms_per_stage"].items() if k != "total")
     err = "-" if r["corner_error_px"] is None else \
         f"{r['corner_error_px']:.1f} px / {r['corner_error_cm']:.1f} cm"
@@ -103,7 +106,9 @@ def bench_towel(
                   f"and L right {r['strict_correct']}/{r['n']}, chains at G "
                   f"{100 * r['grasp_chain_rate']:.1f}%; corner error {err} "
                   f"({100 * r['corners_found']:.0f}% of visible neighbours found); first "
-                  f"grasp within 5 cm {100 * r['grasp_success_rate']:.1f}% ({kinds}); "
+                  f"grasp within 5 cm {100 * r['grasp_success_rate']:.1f}% ({kinds}; "
+                  f"some proposal within 5 cm {100 * r['grasp_any_rate']:.1f}%, a "
+                  f"neighbour in view {100 * r['neighbour_visible_rate']:.1f}%); "
                   f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms); "
                   f"{len(r['skipped'])} skipped, {len(r['failures'])} failed",
                   highlight=False)

@@ -16,7 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from garment_perception.towel.layers import _heading
-from garment_perception.towel.topology import LOWER, SIDE_AT_LOWEST, TowelTopology
+from garment_perception.towel.topology import (
+    LOWER,
+    SIDE_AT_LOWEST,
+    TowelTopology,
+    known_folds,
+)
 
 __all__ = ["GraspProposal", "VisibleCorner", "corner_angle_3d", "grasp_proposals",
            "visible_corners"]
@@ -144,7 +149,9 @@ def visible_corners(topology: TowelTopology, *, depth_m=None, K=None, mask=None,
     A corner of the towel is where two of its sides meet at an angle, so in the edge
     graph it is a junction of two edges that turn by more than ``corner_angle``, or the
     free end of an edge (a hem that goes out of view at a corner). Junctions within
-    ``clearance`` pixels of G or L are not candidates. Candidates whose edges meet at a
+    ``clearance`` pixels of G or L are not candidates, nor are junctions on an edge the
+    graph labels as a fold (:func:`~garment_perception.towel.topology.known_folds`: a
+    corner joins two hems). Candidates whose edges meet at a
     right angle (within ``right_angle`` degrees, in 3D with depth and ``K``:
     :func:`corner_angle_3d`) come first, as the cloth's corners do; within each group
     the neighbours of the grasp corner hang farthest out from the diagonal, so they are
@@ -166,9 +173,11 @@ def visible_corners(topology: TowelTopology, *, depth_m=None, K=None, mask=None,
     limit = np.radians(corner_angle)
     lower_on = topology.best.lower_on if topology.configurations else None
     axis = L - G
+    folds = known_folds(g)
     found, square = [], []
     for j in g.junctions:
-        if min(np.hypot(*(j.xy - G)), np.hypot(*(j.xy - L))) < clearance:
+        if min(np.hypot(*(j.xy - G)), np.hypot(*(j.xy - L))) < clearance \
+                or folds.intersection(j.edges):
             continue
         if j.degree == 1:
             how = "end"

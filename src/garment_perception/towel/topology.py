@@ -19,7 +19,9 @@ Rules (hard, report 3.3.2):
 - :func:`folding_axes` -- an edge shared by two layers is a fold (the two layers are
   neighbours on the unfolded towel);
 - :func:`opposite_sides` -- two layers hanging from the grasp point that are neighbours
-  in the hanging towel across a folding axis lie on opposite halves.
+  in the hanging towel across a folding axis lie on opposite halves;
+- :func:`known_folds` -- an edge the graph labels as a fold is a fold (when the graph
+  says; the depth front end does not).
 
 Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
 
@@ -69,6 +71,7 @@ __all__ = [
     "diagonal_layer",
     "folding_axes",
     "inclination_indicator",
+    "known_folds",
     "length_indicator",
     "lowest_length_indicator",
     "opposite_sides",
@@ -201,7 +204,8 @@ class TowelTopology:
     diagonal : int or None
         Index in ``layers`` of the layer holding the diagonal.
     folds : frozenset of int
-        Edge ids that are folding axes (shared by two layers).
+        Edge ids that are folds: folding axes (shared by two layers) and the edges the
+        graph labels as folds (:func:`known_folds`).
     chains_at_grasp, chains_at_lowest : tuple of Chain
     configurations : list of TowelConfiguration
         Best first.
@@ -275,6 +279,17 @@ def opposite_sides(layers: list, axes: dict, grasp: int) -> list:
         if grasp in layers[a].junctions and grasp in layers[b].junctions:
             pairs.append((a, b))
     return sorted(pairs)
+
+
+def known_folds(graph: EdgeGraph) -> frozenset:
+    """Return the ids of the edges the graph itself labels as folds.
+
+    A hand-drawn graph (or the simulator's) may say which edges are folds
+    (``kind == "fold"``); such an edge is no side of the towel, so a chain holding one is
+    a fold and it is not part of the outline. The depth front end leaves ``kind`` unset:
+    then nothing is known and the rules and indicators decide alone.
+    """
+    return frozenset(e.id for e in graph.edges if e.kind == "fold")
 
 
 # --- indicators ------------------------------------------------------------------------
@@ -389,11 +404,13 @@ def length_indicator(lengths: np.ndarray, names: np.ndarray) -> np.ndarray:
 # --- the analysis ----------------------------------------------------------------------
 
 def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
-            grasp_xy: np.ndarray, reach: float, corner_angle: float) -> tuple:
+            grasp_xy: np.ndarray, reach: float, corner_angle: float,
+            known_folds: frozenset = frozenset()) -> tuple:
     """Return the chains leaving junction ``start`` (G or L).
 
     ``diagonal`` is the unit vector from G to L. Outermost = the smallest and largest
-    signed angle to the diagonal's direction away from ``start``. At G a chain's side is
+    signed angle to the diagonal's direction away from ``start``, of the chains without
+    an edge in ``known_folds`` (a fold is not the towel's outline). At G a chain's side is
     that of its far end seen along G -> L. At L a chain is read as the towel side it
     starts: its side and angle are those of its first stretch, its length that of the
     side walked from L until it turns (:func:`walk_side`), which runs on through the
@@ -425,7 +442,9 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
         found.append((signed, end, tuple(edges), length, _LEFT if cross > 0 else _RIGHT,
                       angle))
     found.sort()
-    return tuple(Chain(start, end, edges, length, side, angle, i in (0, len(found) - 1))
+    hems = [i for i, f in enumerate(found) if not set(f[2]) & known_folds]
+    outer = {hems[0], hems[-1]} if hems else set()
+    return tuple(Chain(start, end, edges, length, side, angle, i in outer)
                  for i, (signed, end, edges, length, side, angle) in enumerate(found))
 
 
@@ -439,7 +458,8 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
     chains_g, chains_l : tuple of Chain
         The chains at the grasp point and at the lowest point.
     folds : frozenset of int
-        Edges known to be folding axes (they make a chain a fold: a rule).
+        Edges known to be folds (folding axes, or labelled so): a chain holding one is a
+        fold (a rule).
     params : TopologyParameters
     apart : tuple of (int, int)
         Pairs of indices into ``chains_g`` that must not be the same side (they bound
@@ -564,13 +584,14 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
                                    "towel does not hang below it")
     layers = decompose_layers(g, corner_angle=p.corner_angle)
     axes = folding_axes(layers)
-    folds = frozenset(axes)
+    known = known_folds(g)
+    folds = frozenset(axes) | known
     links = _sides(g, np.radians(p.corner_angle))
     diag = lowest.xy - g.junction(grasp).xy
     diag = diag / np.hypot(*diag)
     G = g.junction(grasp).xy
-    chains_g = _chains(g, links, grasp, diag, G, p.reach, p.corner_angle)
-    chains_l = _chains(g, links, lowest.id, diag, G, p.reach, p.corner_angle)
+    chains_g = _chains(g, links, grasp, diag, G, p.reach, p.corner_angle, known)
+    chains_l = _chains(g, links, lowest.id, diag, G, p.reach, p.corner_angle, known)
     apart = []
     for a, b in opposite_sides(layers, axes, grasp):
         ca = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[a].edges)]
