@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from garment_perception.bench.segmentation import iou
 from garment_perception.errors import BadImageError, EmptyMaskError, InvalidDepthError
@@ -115,3 +116,17 @@ def test_intrinsics_files(tmp_path):
     (tmp_path / "b.json").write_text('{"f": 1}')
     with pytest.raises(InvalidDepthError, match="need 'K'"):
         read_intrinsics(tmp_path / "b.json")
+
+
+@pytest.mark.parametrize("radius", [0, 2])
+@pytest.mark.parametrize("where", [(6, 7), (37, 51), (125, 8), (125, 145)])
+def test_clean_mask_is_the_same_wherever_the_object_lies_in_the_frame(radius, where):
+    # it works on the foreground's bounding box: the answer must not depend on it
+    rng = np.random.default_rng(3)
+    blob = ndimage.gaussian_filter(rng.random((50, 70)), 3) > 0.5
+    alone = clean_mask(np.pad(blob, 10), radius=radius)[10:-10, 10:-10]
+    frame = np.zeros((180, 222), bool)
+    y, x = where
+    frame[y:y + 50, x:x + 70] = blob
+    got = clean_mask(frame, radius=radius)
+    assert got.sum() == alone.sum() and np.array_equal(got[y:y + 50, x:x + 70], alone)

@@ -13,7 +13,7 @@ from garment_perception.errors import (
     MultipleBlobsError,
 )
 
-__all__ = ["binary_mask", "select_component"]
+__all__ = ["binary_mask", "bounding_slices", "select_component"]
 
 POLARITIES = ("auto", "bright", "dark")
 BLOB_POLICIES = ("dominant", "largest", "single")
@@ -68,6 +68,39 @@ def binary_mask(image, *, polarity: str = "auto", threshold: float | None = None
     if polarity == "dark" or (polarity == "auto" and _border_fraction(mask) > 0.5):
         mask = ~mask
     return mask
+
+
+def bounding_slices(mask, *, margin: int = 0) -> tuple[slice, slice] | None:
+    """Return the slices of a mask's bounding box, grown by ``margin`` and clipped.
+
+    The box starts on an even row and column: OpenCV labels connected components in
+    2 x 2 blocks, so components labelled in the box come in the same order as over the
+    whole image. A step that runs on the box alone costs what the object's extent does,
+    not the frame's.
+
+    Parameters
+    ----------
+    mask : ndarray of shape (H, W), bool
+    margin : int
+        Pixels added on every side.
+
+    Returns
+    -------
+    (slice, slice) or None
+        Rows and columns; None for an empty mask. O(HW).
+
+    Examples
+    --------
+    >>> m = np.zeros((10, 10), bool); m[3:5, 4:7] = True
+    >>> bounding_slices(m, margin=1)
+    (slice(2, 6, None), slice(2, 8, None))
+    """
+    m = np.asarray(mask, dtype=bool)
+    rows, cols = np.flatnonzero(m.any(axis=1)), np.flatnonzero(m.any(axis=0))
+    if not len(rows):
+        return None
+    return (slice(max(int(rows[0]) - margin, 0) // 2 * 2, int(rows[-1]) + margin + 1),
+            slice(max(int(cols[0]) - margin, 0) // 2 * 2, int(cols[-1]) + margin + 1))
 
 
 def select_component(mask, *, blobs: str = "dominant", min_area: int = 0) -> np.ndarray:

@@ -16,7 +16,7 @@ from scipy import ndimage
 
 from garment_perception.errors import BadImageError, EmptyMaskError
 from garment_perception.geometry import Contour
-from garment_perception.imaging.masks import binary_mask, select_component
+from garment_perception.imaging.masks import binary_mask, bounding_slices, select_component
 from garment_perception.imaging.tracing import trace_contour
 
 __all__ = ["segment_image", "grabcut_mask", "rgbd_mask", "clean_mask", "garment_outline"]
@@ -260,19 +260,25 @@ def clean_mask(mask, *, radius: int = 2, blobs: str = "largest",
     m = np.asarray(mask, dtype=bool)
     if m.ndim != 2:
         raise BadImageError(f"mask must be 2-D, got shape {m.shape}")
+    # work inside the foreground's bounding box, with room for the opening and closing:
+    # the same result, and a few times faster on a camera frame where the garment
+    # covers a part of the view
+    box = bounding_slices(m, margin=2 * radius + 2)
+    if box is None:
+        raise EmptyMaskError("mask is empty after cleaning")
+    crop = m[box]
     if radius > 0:
         disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius + 1, 2 * radius + 1))
-        u8 = m.view(np.uint8)
-        u8 = cv2.morphologyEx(u8, cv2.MORPH_OPEN, disc)
-        m = cv2.morphologyEx(u8, cv2.MORPH_CLOSE, disc).astype(bool)
-    if not m.any():
+        u8 = cv2.morphologyEx(crop.view(np.uint8), cv2.MORPH_OPEN, disc)
+        crop = cv2.morphologyEx(u8, cv2.MORPH_CLOSE, disc).astype(bool)
+    if not crop.any():
         raise EmptyMaskError("mask is empty after cleaning")
-    kept = select_component(m, blobs=blobs, min_area=min_area)
-    # fill the holes inside the component's bounding box only: the same result, and a
-    # few times faster on a camera frame where the garment covers a part of the view
-    ys, xs = np.nonzero(kept.any(axis=1))[0], np.nonzero(kept.any(axis=0))[0]
-    box = (slice(ys[0], ys[-1] + 1), slice(xs[0], xs[-1] + 1))
-    kept[box] = ndimage.binary_fill_holes(kept[box])
+    kept = np.zeros(m.shape, bool)
+    # (the margin keeps background in the box unless the box is the whole image, so a
+    # full box is a full mask, as select_component says)
+    kept[box] = select_component(crop, blobs=blobs, min_area=min_area)
+    inner = bounding_slices(kept)
+    kept[inner] = ndimage.binary_fill_holes(kept[inner])
     return kept
 
 
