@@ -32,6 +32,19 @@ def test_a_flap_in_front_gives_its_edges_and_the_silhouette():
     assert set(found.seconds) >= {"segmentation", "edge_pixels", "hough", "total"}
 
 
+@pytest.mark.parametrize("shift", [(0, 0), (1, 3), (7, -5)])
+def test_the_edges_move_with_the_towel(shift):
+    # the front end works on the towel's bounding box and places the result back
+    dy, dx = shift
+    found = detect_towel_edges(_step_scene())
+    moved = detect_towel_edges(np.roll(_step_scene(), shift, axis=(0, 1)))
+    assert np.array_equal(np.roll(found.edge_pixels, shift, axis=(0, 1)), moved.edge_pixels)
+    ends = sorted(map(tuple, np.round([e.ends for e in found.graph.edges], 6)
+                      .reshape(-1, 4) + [dx, dy, dx, dy]))
+    assert ends == sorted(map(tuple, np.round([e.ends for e in moved.graph.edges], 6)
+                              .reshape(-1, 4)))
+
+
 def test_holes_in_the_depth_are_not_edges():
     depth = _step_scene()
     rng = np.random.default_rng(0)

@@ -19,6 +19,7 @@ import cv2
 import numpy as np
 
 from garment_perception.imaging.depth import depth_band_mask, depth_to_metres
+from garment_perception.imaging.masks import bounding_slices
 from garment_perception.towel.graph import (
     HORIZONTAL,
     LEFT,
@@ -138,12 +139,14 @@ def depth_edge_pixels(depth_m: np.ndarray, mask: np.ndarray, *, jump: float) -> 
     z[~np.isfinite(z)] = 0.0
     if holes.any():  # fill the towel's missing pixels from around them, not as jumps
         z = cv2.inpaint(z.astype(np.float32), holes.astype(np.uint8), 3, cv2.INPAINT_NS)
-    far = np.where(mask, z, 1e3).astype(np.float32)  # background: far behind
+    # background (and beyond the image border): far behind
+    far = np.pad(np.where(mask, z, 1e3).astype(np.float32), 1, constant_values=1e3)
+    centre = far[1:-1, 1:-1]
     # a pixel is on an edge when a neighbour lies at least `jump` further away
     behind = np.zeros(mask.shape, bool)
     for dy, dx in ((0, 1), (1, 0), (0, -1), (-1, 0)):
-        shifted = np.roll(far, (dy, dx), axis=(0, 1))
-        behind |= shifted - far >= jump
+        behind |= far[1 + dy:far.shape[0] - 1 + dy, 1 + dx:far.shape[1] - 1 + dx] \
+            - centre >= jump
     edges = mask & behind
     outline = mask & ~cv2.erode(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
     thin = cv2.ximgproc.thinning((edges | outline).astype(np.uint8) * 255)
@@ -173,17 +176,30 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
     ------
     InvalidDepthError
         If the depth image has no valid pixel, or none in the towel's band.
+
+    Notes
+    -----
+    O(HW) for the mask and the Hough transform; the edge pixels, their categories and
+    the pieces cost O(area of the towel's bounding box) (the same result as over the
+    whole frame: about half the time of a 640 x 480 frame on the simulated towels).
     """
     p = params or EdgeParameters()
     t0 = time.perf_counter()
     z = depth_to_metres(depth)
     m = depth_band_mask(z) if mask is None else np.asarray(mask, dtype=bool)
     t1 = time.perf_counter()
-    pixels = depth_edge_pixels(z, m, jump=p.jump)
+    # the towel fills a fraction of the frame (a sixth on the simulated towels): every
+    # step below runs on its bounding box and the results are placed back in the frame
+    box = bounding_slices(m, margin=2) or (slice(0, m.shape[0]), slice(0, m.shape[1]))
+    edge_pixels = np.zeros(m.shape, bool)
+    edge_pixels[box] = pixels = depth_edge_pixels(z[box], m[box], jump=p.jump)
+    offset = np.array([box[1].start, box[0].start], dtype=np.float64)
     t2 = time.perf_counter()
-    runs = hough_segments(pixels, threshold=p.hough_threshold, min_run=p.min_run,
-                          max_gap=p.max_gap)
-    cat_map = np.full(pixels.shape, -1, np.int8)
+    # over the whole frame: the probabilistic transform visits the pixels in an order
+    # that depends on the image's size, so a crop would find slightly different runs
+    runs = hough_segments(edge_pixels, threshold=p.hough_threshold, min_run=p.min_run,
+                          max_gap=p.max_gap) - np.tile(offset, 2)
+    categories = np.full(pixels.shape, -1, np.int8)
     votes = np.zeros((len(CATEGORIES),) + pixels.shape, np.uint8)
     for x0, y0, x1, y1 in runs:
         if x0 == x1 and y0 == y1:
@@ -195,17 +211,18 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
     voted = pv.any(axis=0)
     ys, xs = ys[voted], xs[voted]
     cat = np.argmax(pv[:, voted], axis=0)
-    cat_map[ys, xs] = cat
+    categories[ys, xs] = cat
     t3 = time.perf_counter()
     pieces = []
     for c in range(len(CATEGORIES)):
-        _, labels = cv2.connectedComponents((cat_map == c).astype(np.uint8), connectivity=8)
+        _, labels = cv2.connectedComponents((categories == c).astype(np.uint8),
+                                            connectivity=8)
         cy, cx = ys[cat == c], xs[cat == c]
         lab = labels[cy, cx]
         order = np.argsort(lab, kind="stable")
         _, starts = np.unique(lab[order], return_index=True)
-        for part in np.split(np.stack([cx, cy], axis=1)[order].astype(np.float64),
-                             starts[1:]):
+        # frame coordinates before the arithmetic: the same ends as over the whole frame
+        for part in np.split(np.stack([cx, cy], axis=1)[order] + offset, starts[1:]):
             if len(part) < p.min_piece:
                 continue
             # the piece's extent along its own main direction
@@ -216,7 +233,9 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
     graph = link_edges(pieces, join_distance=p.join_distance, tolerance=p.tolerance,
                        grasp_pixel=grasp_pixel)
     t4 = time.perf_counter()
-    return EdgeDetection(graph, m, pixels, cat_map,
+    cat_map = np.full(m.shape, -1, np.int8)
+    cat_map[box] = categories
+    return EdgeDetection(graph, m, edge_pixels, cat_map,
                          {"segmentation": t1 - t0, "edge_pixels": t2 - t1,
                           "hough": t3 - t2, "pieces_and_junctions": t4 - t3,
                           "total": t4 - t0})
