@@ -361,6 +361,50 @@ _SIDE_COLOURS = {"upper": (255, 140, 0), "side_at_grasp": (0, 200, 200),
                  "fold": (170, 170, 170)}
 
 
+_DIAGONAL_LAYER, _LAYER = (200, 200, 255), (255, 255, 200)
+
+
+def _draw_arrangement(image, arrangement, corners, lower_half) -> None:
+    """Draw the layers on the unfolded towel as bands parallel to its diagonal.
+
+    The diagonal layer is the band along ``G`` -> ``L``; each half's layers follow it
+    outward, the half named ``lower_half`` towards ``N2`` (the lower side's corner).
+    Schematic: the order and the halves are the answer, not the bands' widths.
+    """
+    import shapely
+
+    G, N1, L, N2 = corners
+    towel = shapely.Polygon([G, N1, L, N2])
+    axis = (L - G) / np.hypot(*(L - G))
+    normal = np.array([-axis[1], axis[0]])  # points towards N2
+    reach = abs(float((N2 - G) @ normal))
+    upper_half = "right" if lower_half == "left" else "left"
+    runs = {1.0: getattr(arrangement, lower_half), -1.0: getattr(arrangement, upper_half)}
+    inner = 0.25 if any(runs.values()) else 1.0
+
+    def band(a, b):  # the towel between signed distances a and b from the diagonal
+        far = 2 * np.hypot(*(L - G))
+        strip = shapely.Polygon([G - far * axis + a * normal, L + far * axis + a * normal,
+                                 L + far * axis + b * normal, G - far * axis + b * normal])
+        return towel.intersection(strip)
+
+    bands = [(arrangement.diagonal, band(-inner * reach, inner * reach))]
+    for sign, run in runs.items():
+        edges = np.linspace(inner, 1.0, len(run) + 1) * reach * sign
+        bands += [(k, band(edges[i], edges[i + 1])) for i, k in enumerate(run)]
+    for k, shape in bands:
+        if shape.is_empty or shape.geom_type != "Polygon":
+            continue
+        pts = np.asarray(shape.exterior.coords)
+        colour = _DIAGONAL_LAYER if k == arrangement.diagonal else _LAYER
+        cv2.fillPoly(image, [_fixed(pts)], colour, cv2.LINE_AA, shift=4)
+        cv2.polylines(image, [_fixed(pts)], True, (160, 160, 160), 1, cv2.LINE_AA, shift=4)
+        x, y = shape.representative_point().coords[0]
+        label = f"L{k}" + ("m" if k in arrangement.mirrored else "")
+        cv2.putText(image, label, (int(x) - 8, int(y) + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35,
+                    (60, 60, 60), 1, cv2.LINE_AA)
+
+
 def draw_towel(depth, analysis, *, panel: int = 260):
     """Draw a hanging-towel analysis: edges, layers, sides, corners and the unfolded towel.
 
@@ -380,8 +424,11 @@ def draw_towel(depth, analysis, *, panel: int = 260):
         layers filled. Middle: the edges by towel side in the best configuration (folds
         grey), the grasp point (white ring), the lowest point, candidate corners (small
         rings) and the first grasp proposal (large cross). Right: the unfolded towel,
-        its sides coloured the same way, with the grasp corner, the lowest corner and
-        the corner the first proposal leads to.
+        its sides coloured the same way, the layers laid out on it (the best
+        arrangement: the diagonal layer along the diagonal, the others outward on their
+        halves, ``m`` for mirrored; layer ``Lk`` is the one so labelled on the left),
+        with the grasp corner, the lowest corner and the corner the first proposal
+        leads to.
     """
     from garment_perception.live.loop import colourise_depth
 
@@ -397,9 +444,13 @@ def draw_towel(depth, analysis, *, panel: int = 260):
     left, middle = base.copy(), base.copy()
     fill = left.copy()
     for k, layer in enumerate(topo.layers):
-        colour = (200, 200, 255) if k == topo.diagonal else (255, 255, 200)
+        colour = _DIAGONAL_LAYER if k == topo.diagonal else _LAYER
         cv2.fillPoly(fill, [_fixed(layer.polygon(g))], colour, cv2.LINE_AA, shift=4)
     left = cv2.addWeighted(left, 0.6, fill, 0.4, 0)
+    for k, layer in enumerate(topo.layers):
+        x, y = layer.polygon(g).mean(axis=0)
+        cv2.putText(left, f"L{k}", (int(x) - 8, int(y) + 4), cv2.FONT_HERSHEY_SIMPLEX,
+                    0.35 * width, (255, 255, 255), 1, cv2.LINE_AA)
     sides = analysis.edge_sides
     for e in g.edges:
         cv2.polylines(left, [_fixed(e.polyline)], False, _CATEGORY_COLOURS[e.category()],
@@ -424,6 +475,9 @@ def draw_towel(depth, analysis, *, panel: int = 260):
     m, s = 30, panel - 60
     G, N1, L, N2 = (np.array(p, float) for p in
                     ([m, m], [m + s, m], [m + s, m + 0.7 * s], [m, m + 0.7 * s]))
+    if topo.arrangements:
+        lower_half = topo.best.lower_on if topo.configurations else "left"
+        _draw_arrangement(side_panel, topo.arrangements[0], (G, N1, L, N2), lower_half)
     for (a, b), name in (((G, N1), "upper"), ((N1, L), "side_at_lowest"),
                          ((L, N2), "lower"), ((N2, G), "side_at_grasp")):
         seen = name in sides.values()
@@ -441,7 +495,8 @@ def draw_towel(depth, analysis, *, panel: int = 260):
         cv2.putText(side_panel, label, (int(p[0]) - 12, int(p[1]) + (-10 if p[1] < 60 else 22)),
                     cv2.FONT_HERSHEY_SIMPLEX, 0.4, (30, 30, 30), 1, cv2.LINE_AA)
     lines = [f"layers: {len(topo.layers)}", f"configurations: {len(topo.configurations)}",
-             f"ties: {topo.ties}", f"lower side on the image {topo.best.lower_on}", ""]
+             f"ties: {topo.ties} (arrangements: {topo.arrangement_ties})",
+             f"lower side on the image {topo.best.lower_on}", ""]
     lines += [f"{i + 1}. {p.kind}: {p.action}"[:40] for i, p in enumerate(analysis.proposals[:3])]
     lines += [w[:40] for w in analysis.warnings]
     for i, text in enumerate(lines):

@@ -2,14 +2,16 @@
 
 The chain, one module per stage: the depth front end (:mod:`~.edges`), the
 edge-and-junction graph (:mod:`~.graph`: JSON in and out, direction categories), joining
-pieces into edges and junctions (:mod:`~.junctions`), layers (:mod:`~.layers`), the
-topology on the unfolded towel (:mod:`~.topology`), corners and grasp proposals
+pieces into edges and junctions (:mod:`~.junctions`), layers (:mod:`~.layers`), where the
+layers lie on the unfolded towel (:mod:`~.arrangement`), which edge is which side
+(:mod:`~.topology`), corners and grasp proposals
 (:mod:`~.grasp`), and the one-call entry points :func:`analyse_towel` (depth image) and
 :func:`analyse_edge_graph` (a graph given by hand, the report's protocol)
 (:mod:`~.analysis`).
 """
 
 from garment_perception.towel.analysis import TowelAnalysis, analyse_edge_graph, analyse_towel
+from garment_perception.towel.arrangement import LayerArrangement, arrange_layers
 from garment_perception.towel.graph import (
     HORIZONTAL,
     LEFT,
@@ -40,6 +42,7 @@ __all__ = [
     "GraspProposal",
     "Junction",
     "Layer",
+    "LayerArrangement",
     "TopologyParameters",
     "TowelAnalysis",
     "TowelConfiguration",
@@ -48,6 +51,7 @@ __all__ = [
     "VisibleCorner",
     "analyse_edge_graph",
     "analyse_towel",
+    "arrange_layers",
     "attach_to_grasp",
     "decompose_layers",
     "direction_category",

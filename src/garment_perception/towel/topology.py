@@ -52,6 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from garment_perception.errors import TowelTopologyError
+from garment_perception.towel.arrangement import arrange_layers
 from garment_perception.towel.graph import EdgeGraph
 from garment_perception.towel.layers import _sides, attach_to_grasp, decompose_layers, walk_side
 
@@ -137,7 +138,9 @@ class TopologyParameters:
     reach : float, default 30
         Pixels of a chain over which its direction is measured.
     weights : dict
-        Indicator name -> weight of the indicator in a configuration's score.
+        Indicator name -> weight of the indicator in a configuration's score (and, for
+        the names in :data:`~garment_perception.towel.arrangement.WEIGHTS`, in a layer
+        arrangement's).
     tie : float, default 1e-9
         Configurations whose scores differ by less are tied.
     max_chains : int, default 5
@@ -211,6 +214,13 @@ class TowelTopology:
         Best first.
     ties : int
         How many configurations share the best score with the first (0: no tie).
+    arrangements : tuple of LayerArrangement
+        Where the layers lie on the unfolded towel, best first
+        (:func:`~garment_perception.towel.arrangement.arrange_layers`; empty without a
+        layer holding the lowest point). They do not change the edges' names, which the
+        configurations give.
+    arrangement_ties : int
+        How many arrangements share the best score with the first.
     """
 
     graph: EdgeGraph
@@ -223,6 +233,8 @@ class TowelTopology:
     chains_at_lowest: tuple
     configurations: list
     ties: int
+    arrangements: tuple = ()
+    arrangement_ties: int = 0
 
     @property
     def best(self) -> TowelConfiguration:
@@ -238,7 +250,10 @@ class TowelTopology:
                 "diagonal_layer": self.diagonal,
                 "folding_axes": sorted(self.folds),
                 "ties": self.ties,
-                "configurations": [c.to_dict() for c in self.configurations]}
+                "configurations": [c.to_dict() for c in self.configurations],
+                "arrangement": self.arrangements[0].to_dict() if self.arrangements
+                else None,
+                "arrangement_ties": self.arrangement_ties}
 
 
 # --- rules ---------------------------------------------------------------------------
@@ -599,6 +614,11 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
         apart += [(i, k) for i in ca for k in cb if i != k]
     configurations, ties = rank_configurations(chains_g, chains_l, folds, p,
                                                apart=tuple(apart), keep=keep)
-    return TowelTopology(g, grasp, lowest.id, layers, diagonal_layer(layers, lowest.id),
-                         folds, chains_g, chains_l, configurations, ties)
+    diagonal = diagonal_layer(layers, lowest.id)
+    arrangements, arrangement_ties = arrange_layers(
+        [layer.polygon(g) for layer in layers], diagonal, fold_pairs=set(axes.values()),
+        apart=opposite_sides(layers, axes, grasp), grasp_xy=G, lowest_xy=lowest.xy,
+        weights=p.weights, keep=keep)
+    return TowelTopology(g, grasp, lowest.id, layers, diagonal, folds, chains_g, chains_l,
+                         configurations, ties, arrangements, arrangement_ties)
 
