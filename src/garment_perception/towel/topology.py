@@ -248,7 +248,7 @@ class TowelTopology:
                 "lowest_xy": np.round(xy[self.lowest], 2).tolist(),
                 "layers": [layer.to_dict() for layer in self.layers],
                 "diagonal_layer": self.diagonal,
-                "folding_axes": sorted(self.folds),
+                "folds": sorted(self.folds),
                 "ties": self.ties,
                 "configurations": [c.to_dict() for c in self.configurations],
                 "arrangement": self.arrangements[0].to_dict() if self.arrangements
