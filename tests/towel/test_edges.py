@@ -45,6 +45,21 @@ def test_the_edges_move_with_the_towel(shift):
                               .reshape(-1, 4)))
 
 
+def test_the_bounding_box_gives_the_whole_frame_s_edge_pixels():
+    # a wall behind the towel and holes at its border: the inpainting reads beyond it
+    from garment_perception.imaging.depth import depth_to_metres
+    from garment_perception.towel.edges import depth_edge_pixels
+
+    depth = _step_scene()
+    depth[depth == 0] = 2500
+    rng = np.random.default_rng(5)
+    ys, xs = rng.integers(38, 203, 300), rng.integers(78, 243, 300)
+    depth[ys, xs] = 0
+    found = detect_towel_edges(depth)
+    z = depth_to_metres(depth)
+    assert np.array_equal(found.edge_pixels, depth_edge_pixels(z, found.mask, jump=0.015))
+
+
 def test_holes_in_the_depth_are_not_edges():
     depth = _step_scene()
     rng = np.random.default_rng(0)

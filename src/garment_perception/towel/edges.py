@@ -190,7 +190,8 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
     t1 = time.perf_counter()
     # the towel fills a fraction of the frame (a sixth on the simulated towels): every
     # step below runs on its bounding box and the results are placed back in the frame
-    box = bounding_slices(m, margin=2) or (slice(0, m.shape[0]), slice(0, m.shape[1]))
+    # (a margin wider than the inpainting radius: the same fill as over the frame)
+    box = bounding_slices(m, margin=4) or (slice(0, m.shape[0]), slice(0, m.shape[1]))
     edge_pixels = np.zeros(m.shape, bool)
     edge_pixels[box] = pixels = depth_edge_pixels(z[box], m[box], jump=p.jump)
     offset = np.array([box[1].start, box[0].start], dtype=np.float64)
