@@ -349,8 +349,9 @@ def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
         cross = axis[0] * rel[1] - axis[1] * rel[0]  # image y down: > 0 is the left
         hangs_on[i] = None if abs(cross) < 2.0 else (LEFT if cross > 0 else RIGHT)
     idx = [diagonal, *others]
-    neighbours = {frozenset((a, b)) for a, b in itertools.combinations(idx, 2)
-                  if hanging_neighbours(polys[a], polys[b])}
+    beside = {frozenset((a, b)): neighbour_indicator(polys[a], polys[b])
+              for a, b in itertools.combinations(idx, 2)}
+    neighbours = {pair for pair, value in beside.items() if value > 0}
     d_shape = shapely.Polygon(polys[diagonal])
     covers = {i for i in others if shapely.Polygon(polys[i]).buffer(2.0).contains(d_shape)}
     n = len(polys)
@@ -361,7 +362,7 @@ def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
                                               fold_pairs=folds, covers=covers):
             continue  # a definite join, or one the report leaves alone: 0
         lengths[a, b] = lengths[b, a] = length_difference_indicator(polys[a], polys[b])
-        joined[a, b] = joined[b, a] = 1.0 if pair in neighbours else -1.0
+        joined[a, b] = joined[b, a] = beside[pair]
     hangs_left = np.zeros(n)
     for i, side in hangs_on.items():
         hangs_left[i] = 0.0 if side is None else (1.0 if side == LEFT else -1.0)
