@@ -58,3 +58,25 @@ def test_edges_near_or_aimed_at_the_grasp_point_start_at_it():
 
 def test_a_graph_without_closed_layers_gives_none():
     assert decompose_layers(_graph([[[0, 0], [0, 50]], [[10, 0], [40, 60]]])) == []
+
+
+def test_a_folded_over_corner_leaves_a_pentagon_beyond_the_report():
+    # a towel hanging from G with its right corner folded over: the outline is
+    # G - left - L - r_low - r_high (the demo towel's shape)
+    G, left, L, r_low, r_high = [320, 40], [172, 211], [344, 438], [418, 370], [440, 214]
+    g = _graph([[G, left], [left, L], [L, r_low], [r_low, r_high], [r_high, G]])
+    assert decompose_layers(g) == []  # the report's triangles and quadrangles
+    (layer,) = decompose_layers(g, max_corners=5)
+    assert layer.kind == "pentagon" and len(layer.edges) == 5
+    assert np.allclose(layer.polygon(g)[0], L, atol=1)
+
+
+def test_a_concave_outline_is_no_layer():
+    G, left, L, dent, r_high = [320, 40], [172, 211], [344, 438], [300, 300], [440, 214]
+    g = _graph([[G, left], [left, L], [L, dent], [dent, r_high], [r_high, G]])
+    assert decompose_layers(g, max_corners=6) == []
+
+
+def test_the_layer_size_limit_is_checked():
+    with pytest.raises(ValueError, match="max_corners"):
+        decompose_layers(_graph([[[0, 0], [0, 50]]]), max_corners=7)

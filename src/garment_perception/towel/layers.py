@@ -29,7 +29,7 @@ class Layer:
     ----------
     junctions : tuple of int
         Its corners, lowest first, then round the layer (3 for a triangle, 4 for a
-        quadrangle).
+        quadrangle, 5 or 6 when the search allows them).
     edges : tuple of int
         The edges round it from the lowest corner, in order (a side may be several
         edges).
@@ -40,8 +40,9 @@ class Layer:
 
     @property
     def kind(self) -> str:
-        """``"triangle"`` or ``"quadrangle"``."""
-        return "triangle" if len(self.junctions) == 3 else "quadrangle"
+        """``"triangle"``, ``"quadrangle"``, ``"pentagon"`` or ``"hexagon"``."""
+        return {3: "triangle", 4: "quadrangle", 5: "pentagon"}.get(len(self.junctions),
+                                                                 "hexagon")
 
     @property
     def lowest(self) -> int:
@@ -170,7 +171,8 @@ def _sides(graph: EdgeGraph, corner: float) -> dict:
     return links
 
 
-def decompose_layers(graph: EdgeGraph, *, corner_angle: float = 35.0) -> list[Layer]:
+def decompose_layers(graph: EdgeGraph, *, corner_angle: float = 35.0,
+                     max_corners: int = 4) -> list[Layer]:
     """Find the towel's triangular and quadrangular layers, from the lowest corner up.
 
     Parameters
@@ -183,16 +185,28 @@ def decompose_layers(graph: EdgeGraph, *, corner_angle: float = 35.0) -> list[La
     corner_angle : float, default 35
         Degrees: where two edges meet turning less than this, the junction is a point on
         a side, not a corner.
+    max_corners : {4, 5, 6}, default 4
+        Beyond the report: where no triangle or quadrangle closes at a corner, a convex
+        polygon of up to this many corners may (a rectangle with one corner folded over
+        leaves a pentagon; the path between the two upward sides runs through corners
+        above the lowest one).
 
     Returns
     -------
     list of Layer
         In the order found (lowest corner first). Empty if no corner has two sides
-        leading up to corners that close a triangle or a quadrangle.
+        leading up to corners that close a triangle or a quadrangle (or, with
+        ``max_corners``, a larger convex polygon).
+
+    Raises
+    ------
+    ValueError
+        If ``max_corners`` is not 4, 5 or 6.
 
     Notes
     -----
-    O(J d^3) for J junctions of degree at most d.
+    O(J d^3) for J junctions of degree at most d; the larger polygons add O(J d^(m-1))
+    for ``m = max_corners``.
 
     Examples
     --------
@@ -205,6 +219,8 @@ def decompose_layers(graph: EdgeGraph, *, corner_angle: float = 35.0) -> list[La
     >>> [layer.kind for layer in decompose_layers(g)]
     ['triangle', 'triangle']
     """
+    if max_corners not in (4, 5, 6):
+        raise ValueError(f"max_corners must be 4, 5 or 6, got {max_corners!r}")
     xy = {j.id: j.xy for j in graph.junctions}
     links = _sides(graph, np.radians(corner_angle))
     uses = {j: 0 for j in links}
@@ -238,6 +254,8 @@ def decompose_layers(graph: EdgeGraph, *, corner_angle: float = 35.0) -> list[La
                 found = None
             if found is not None:
                 break
+        if found is None and max_corners > 4:
+            found = _convex_layer(low, up, links, xy, uses, capacity, seen, max_corners)
         if found is None:
             continue
         seen.add(frozenset(found.edges))
@@ -245,6 +263,48 @@ def decompose_layers(graph: EdgeGraph, *, corner_angle: float = 35.0) -> list[La
         for j in found.junctions:
             uses[j] += 1
     return layers
+
+
+def _convex_layer(low, up, links, xy, uses, capacity, seen, max_corners, *,
+                  straight: float = 10.0, min_area: float = 50.0):
+    """Return the smallest convex polygon of 5 to ``max_corners`` corners closing at ``low``.
+
+    Its two sides at ``low`` lead up to ``a`` and ``b`` (from ``up``); the rest runs from
+    ``a`` to ``b`` through corners above ``low`` with capacity left. A turn the wrong
+    way by less than ``straight`` degrees still counts as convex (a side bent a little).
+    """
+    def turns_one_way(pts):
+        d = np.roll(pts, -1, axis=0) - pts
+        e = np.roll(d, -1, axis=0)
+        sine = (d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0]) / np.maximum(
+            np.hypot(*d.T) * np.hypot(*e.T), 1e-12)
+        limit = np.sin(np.radians(straight))
+        return bool(np.all(sine >= -limit) or np.all(sine <= limit))
+
+    best = None
+    for i, a in enumerate(up):
+        for b in up[i + 1:]:
+            if uses[a] >= capacity[a] or uses[b] >= capacity[b]:
+                continue
+            stack = [(a,)]
+            while stack:  # simple paths a -> b of 3 to max_corners - 2 sides
+                path = stack.pop()
+                for n in links[path[-1]]:
+                    if n == b and len(path) >= 3:
+                        corners = (low, *path, b)
+                        pts = np.array([xy[c] for c in corners])
+                        nxt = np.roll(pts, -1, axis=0)
+                        area = 0.5 * abs((pts[:, 0] * nxt[:, 1] - pts[:, 1] * nxt[:, 0]).sum())
+                        edges = sum((links[p][q] for p, q in zip(corners, (*corners[1:], low),
+                                                                  strict=True)), ())
+                        if area >= min_area and turns_one_way(pts) \
+                                and frozenset(edges) not in seen \
+                                and (best is None or len(corners) < len(best.junctions)):
+                            best = Layer(corners, edges)
+                    elif n not in (b, low, *path) and xy[n][1] <= xy[low][1] \
+                            and uses[n] < capacity[n] and len(path) < max_corners - 2:
+                        stack.append((*path, n))
+    return best
 
 
 def _heading(polyline: np.ndarray, xy: np.ndarray, reach: float) -> np.ndarray:
