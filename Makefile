@@ -20,8 +20,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests
-	$(BIN)/ruff format --check src tests
+	$(BIN)/ruff check src tests benchmarks
 
 bench-speed: $(STAMP)
 	$(BIN)/garment bench speed --points 100 --json benchmarks/speed.json

@@ -1,6 +1,6 @@
 """Take the README's screenshot of the viewer with a result (needs the browser extra).
 
-    python benchmarks/viewer_screenshot.py benchmarks/viewer.png
+Run ``python benchmarks/viewer_screenshot.py benchmarks/viewer.png``.
 """
 
 import sys
@@ -15,6 +15,7 @@ ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
 
 
 def main(out: str) -> None:
+    """Serve the viewer on loopback, open a towel sample in Chromium, save the page."""
     server, url = serve_in_thread(create_app())
     try:
         with sync_playwright() as p:
