@@ -184,3 +184,21 @@ def test_a_junction_on_a_labelled_fold_is_no_corner_to_grasp():
                                else e for e in g.edges), g.junctions, g.grasp_pixel)
     corners = analyse_edge_graph(labelled).corners
     assert not any(np.allclose(c.pixel, [60, 140]) for c in corners)
+
+
+def test_a_large_depth_image_is_read_at_the_working_resolution():
+    # the same towel at twice the resolution: every second pixel is the small image, so
+    # the answer is the small one's in the large image's pixels
+    small = _flat_towel()
+    big = np.repeat(np.repeat(small, 2, axis=0), 2, axis=1)
+    K_big = np.diag([2.0, 2.0, 1.0]) @ np.asarray(K)
+    a = analyse_towel(small, K, (160, 20))
+    b = analyse_towel(big, K_big, (320, 40), working_width=320)
+    assert [p.pixel.tolist() for p in b.proposals] == [(2 * p.pixel).tolist()
+                                                        for p in a.proposals]
+    assert np.allclose([p.point for p in b.proposals], [p.point for p in a.proposals])
+    assert b.detection.mask.shape == big.shape
+    assert np.allclose(b.topology.graph.junction(b.topology.grasp).xy,
+                       2 * a.topology.graph.junction(a.topology.grasp).xy)
+    with pytest.raises(InvalidDepthError):  # the mask, if given, is the input's
+        analyse_towel(big, K_big, mask=np.zeros(small.shape, bool), working_width=320)

@@ -11,7 +11,7 @@ topology (edges and junctions given by hand).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -113,7 +113,8 @@ def _finish(topology: TowelTopology, depth_m, K, mask, detection, warnings, seco
 
 def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
                   edge_params: EdgeParameters | None = None,
-                  params: TopologyParameters | None = None) -> TowelAnalysis:
+                  params: TopologyParameters | None = None,
+                  working_width: int | None = 640) -> TowelAnalysis:
     """Analyse one depth image of a towel hanging from one corner.
 
     Parameters
@@ -129,10 +130,18 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
         The towel; by default the nearest depth band.
     edge_params : EdgeParameters, optional
     params : TopologyParameters, optional
+    working_width : int or None, default 640
+        The settings in pixels are for a VGA depth image: an image at least twice this
+        wide is analysed at every ``k``-th pixel (``k = W // working_width``, with the
+        intrinsics to match) and the answer is given in its own pixels. On simulated
+        towels rendered at 1280 x 960 the first grasp was right as often or more (22
+        against 20 of 46 development towels, 23 against 23 of 57 held-out) in half the
+        time (``benchmarks/towel_resolution.py``). None analyses every pixel.
 
     Returns
     -------
     TowelAnalysis
+        Pixels are the input image's.
 
     Raises
     ------
@@ -156,6 +165,13 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
     """
     t0 = time.perf_counter()
     z = depth_to_metres(depth)
+    shape = z.shape
+    k = 1 if working_width is None else max(1, shape[1] // int(working_width))
+    if k > 1:  # pixel k * (x, y) of the input is pixel (x, y) here
+        z = z[::k, ::k]
+        mask = None if mask is None else np.asarray(mask, dtype=bool)[::k, ::k]
+        K = None if K is None else np.diag([1.0 / k, 1.0 / k, 1.0]) @ np.asarray(K, float)
+        grasp_pixel = None if grasp_pixel is None else np.asarray(grasp_pixel, float) / k
     m = depth_band_mask(z) if mask is None else np.asarray(mask, dtype=bool)
     if m.shape != z.shape or not m.any():
         raise InvalidDepthError("no towel in view: the mask is empty or not the depth's "
@@ -167,7 +183,30 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
     topology = towel_topology(detection.graph, params=params)
     seconds = {k: v for k, v in detection.seconds.items() if k != "total"}
     seconds["segmentation"] = seconds.get("segmentation", 0.0) + (t1 - t0)
-    return _finish(topology, z, K, m, detection, _border_warning(m), seconds, t2)
+    result = _finish(topology, z, K, m, detection, _border_warning(m), seconds, t2)
+    return result if k == 1 else _in_input_pixels(result, k, shape)
+
+
+def _in_input_pixels(a: TowelAnalysis, k: int, shape: tuple) -> TowelAnalysis:
+    """Give an analysis made at every ``k``-th pixel in the input image's pixels.
+
+    The 3D points do not change; the masks repeat each pixel k x k times.
+    """
+    def grown(image):
+        return np.repeat(np.repeat(image, k, axis=0), k, axis=1)[:shape[0], :shape[1]]
+
+    t = a.topology
+    topology = replace(t, graph=t.graph.scaled(k),
+                       chains_at_grasp=tuple(replace(c, length=c.length * k)
+                                             for c in t.chains_at_grasp),
+                       chains_at_lowest=tuple(replace(c, length=c.length * k)
+                                              for c in t.chains_at_lowest))
+    d = a.detection
+    detection = replace(d, graph=d.graph.scaled(k), mask=grown(d.mask),
+                        edge_pixels=grown(d.edge_pixels), categories=grown(d.categories))
+    return replace(a, topology=topology, detection=detection,
+                   corners=tuple(replace(c, pixel=c.pixel * k) for c in a.corners),
+                   proposals=tuple(replace(p, pixel=p.pixel * k) for p in a.proposals))
 
 
 def analyse_edge_graph(graph: EdgeGraph, *, depth=None, K=None,

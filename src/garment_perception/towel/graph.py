@@ -16,7 +16,7 @@ tolerance; in the image, y down.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 from pathlib import Path
 
@@ -200,6 +200,25 @@ class EdgeGraph:
     @cached_property
     def _junctions_by_id(self) -> dict:
         return {j.id: j for j in self.junctions}
+
+    def scaled(self, factor: float) -> EdgeGraph:
+        """Return the same graph with every pixel coordinate multiplied by ``factor``.
+
+        Examples
+        --------
+        >>> e = TowelEdge(0, np.array([[0.0, 0.0], [10.0, 5.0]]), (0, 1))
+        >>> g = EdgeGraph((e,), (Junction(0, e.polyline[0], (0,)),
+        ...                      Junction(1, e.polyline[1], (0,))), np.array([0.0, 0.0]))
+        >>> g.scaled(2).edges[0].polyline[-1].tolist(), g.scaled(2).junction(1).xy.tolist()
+        ([20.0, 10.0], [20.0, 10.0])
+        """
+        f = float(factor)
+        edges = tuple(replace(e, polyline=e.polyline * f) for e in self.edges)
+        junctions = tuple(replace(j, xy=j.xy * f) for j in self.junctions)
+        size = None if self.image_size is None else \
+            (round(self.image_size[0] * f), round(self.image_size[1] * f))
+        return EdgeGraph(edges, junctions,
+                         None if self.grasp_pixel is None else self.grasp_pixel * f, size)
 
     def lowest_junction(self) -> Junction:
         """Return the junction lowest in the image (largest y).
