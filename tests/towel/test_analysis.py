@@ -9,6 +9,7 @@ from typer.testing import CliRunner
 from garment_perception.cli.main import app
 from garment_perception.errors import GarmentPerceptionError, InvalidDepthError
 from garment_perception.towel import analyse_edge_graph, analyse_towel, read_edge_graph
+from garment_perception.towel.analysis import below_grasp
 from garment_perception.towel.junctions import _graph_from_polylines
 
 from tests.cli_checks import one_line_error
@@ -39,6 +40,46 @@ def test_a_flat_towel_s_neighbouring_corners_are_proposed_in_3d():
 def test_the_grasp_point_defaults_to_the_top_of_the_towel():
     a = analyse_towel(_flat_towel(), K)
     assert np.allclose(a.corners[0].pixel, [160, 20], atol=3)
+
+
+def _with_arm(depth, grasp=(160, 20), mm=1000):
+    """Draw a gripper and an arm at the towel's depth, rising from the grasp point."""
+    depth = depth.copy()
+    x, y = grasp
+    depth[max(0, y - 60):y + 4, x - 8:x + 8] = mm          # gripper, over the corner
+    depth[:max(0, y - 50), x - 8:x + 60] = mm - 20          # arm, off to the right
+    return depth
+
+
+def test_the_gripper_and_arm_above_the_grasp_point_are_not_read_as_towel():
+    towel = _flat_towel(np.array([[160, 70], [90, 150], [170, 235], [250, 180]], np.int32))
+    alone = analyse_towel(towel, K, (160, 70))
+    held = analyse_towel(_with_arm(towel, (160, 70)), K, (160, 70))
+    assert not held.detection.mask[:50].any()
+    assert not held.detection.edge_pixels[:50].any()
+    assert [np.round(p.pixel, -1).tolist() for p in held.proposals] == \
+        [np.round(p.pixel, -1).tolist() for p in alone.proposals]
+    # a mask given is used as it is
+    band = _with_arm(towel, (160, 70)) > 0
+    given = analyse_towel(_with_arm(towel, (160, 70)), K, (160, 70), mask=band)
+    assert given.detection.mask[:50].any()
+
+
+def test_below_grasp_keeps_what_hangs_below_and_refuses_nothing():
+    m = np.zeros((60, 40), bool)
+    m[0:30, 18:22] = True                 # the arm
+    m[30:60, 5:35] = True                 # the towel
+    kept = below_grasp(m, (20, 30), margin=10)
+    assert not kept[:20].any() and kept[20:].sum() == 10 * 4 + 30 * 30
+    with pytest.raises(InvalidDepthError, match="below the grasp point"):
+        below_grasp(m[:20], (20, 50))
+
+
+def test_a_grasp_point_guessed_on_the_image_border_is_warned_about():
+    a = analyse_towel(_with_arm(_flat_towel()), K)
+    assert any("give the grasp pixel" in w for w in a.warnings)
+    assert not any("give the grasp pixel" in w
+                   for w in analyse_towel(_flat_towel(), K).warnings)
 
 
 def test_no_towel_in_view_is_a_clear_error():
@@ -116,6 +157,23 @@ def test_cli_towel_bad_input_is_one_line(tmp_path):
     assert "no valid pixel" in one_line_error(runner.invoke(app, ["towel", str(depth)]))
     (tmp_path / "g.json").write_text("{}")
     one_line_error(runner.invoke(app, ["towel", str(tmp_path / "g.json"), "--from-graph"]))
+
+
+def test_cli_towel_reads_a_mask_and_refuses_a_wrong_one(tmp_path):
+    depth, mask = tmp_path / "towel.png", tmp_path / "mask.png"
+    arm = _with_arm(_flat_towel())
+    cv2.imwrite(str(depth), arm)
+    cv2.imwrite(str(mask), (_flat_towel() > 0).astype(np.uint8) * 255)
+    r = runner.invoke(app, ["towel", str(depth), "--mask", str(mask), "--json"])
+    assert r.exit_code == 0, r.output
+    assert not json.loads(r.output)["warnings"]  # the arm is not in the mask
+    r = runner.invoke(app, ["towel", str(depth), "--json"])
+    assert any("give the grasp pixel" in w for w in json.loads(r.output)["warnings"])
+    cv2.imwrite(str(mask), np.zeros((10, 10), np.uint8))
+    assert "not the depth's shape" in one_line_error(
+        runner.invoke(app, ["towel", str(depth), "--mask", str(mask)]))
+    assert "--mask is for a depth image" in one_line_error(
+        runner.invoke(app, ["towel", str(depth), "--mask", str(mask), "--from-graph"]))
 
 
 @pytest.mark.parametrize("kinds", [[], ["--with-kinds"]])

@@ -22,6 +22,12 @@ def _grasp(text: str | None):
     return np.array([x, y])
 
 
+def _mask(image: np.ndarray) -> np.ndarray:
+    if image.ndim == 3:  # a mask saved in colour: any channel set
+        image = image.max(axis=2)
+    return image > 0
+
+
 @app.command("towel")
 @_one_line_errors
 def towel_command(
@@ -32,6 +38,9 @@ def towel_command(
                                     "({\"K\": ...} or fx, fy, cx, cy): 3D grasp points."),
     grasp: str = typer.Option(None, help="Where the towel is held, X,Y pixels (default: "
                               "the towel's topmost point)."),
+    mask: Path = typer.Option(None, "--mask", help="The towel's mask (an image, nonzero "
+                              "= towel), used as given; by default the nearest depth "
+                              "band, below the grasp point when --grasp is given."),
     from_graph: bool = typer.Option(False, "--from-graph", help="DEPTH is an edge graph "
                                     "(JSON, garment-perception/towel-edge-graph/1)."),
     json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
@@ -44,6 +53,9 @@ def towel_command(
     from garment_perception.towel import analyse_edge_graph, analyse_towel, read_edge_graph
 
     K = read_intrinsics(intrinsics) if intrinsics is not None else None
+    if from_graph and mask is not None:
+        raise BadImageError("--mask is for a depth image; an edge graph has no pixels "
+                            "to mask")
     if from_graph:
         graph = read_edge_graph(depth)
         if grasp is not None:
@@ -53,7 +65,8 @@ def towel_command(
         image, result = None, analyse_edge_graph(graph, K=K)
     else:
         image = np.load(depth) if depth.suffix == ".npy" else read_image(depth)
-        result = analyse_towel(image, K, _grasp(grasp))
+        towel = None if mask is None else _mask(read_image(mask))
+        result = analyse_towel(image, K, _grasp(grasp), mask=towel)
     if json_out:
         print(json.dumps(result.to_dict(), indent=2))
     else:

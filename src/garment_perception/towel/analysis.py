@@ -17,12 +17,13 @@ import numpy as np
 
 from garment_perception.errors import InvalidDepthError
 from garment_perception.imaging.depth import depth_band_mask, depth_to_metres
+from garment_perception.imaging.masks import select_component
 from garment_perception.towel.edges import EdgeDetection, EdgeParameters, detect_towel_edges
 from garment_perception.towel.graph import EdgeGraph
 from garment_perception.towel.grasp import grasp_proposals, visible_corners
 from garment_perception.towel.topology import TopologyParameters, TowelTopology, towel_topology
 
-__all__ = ["TowelAnalysis", "analyse_edge_graph", "analyse_towel", "top_of_mask"]
+__all__ = ["TowelAnalysis", "analyse_edge_graph", "analyse_towel", "below_grasp", "top_of_mask"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +88,45 @@ def top_of_mask(mask: np.ndarray) -> np.ndarray:
     return np.array([np.flatnonzero(mask[y]).mean(), float(y)])
 
 
+def below_grasp(mask: np.ndarray, grasp_pixel, *, margin: int = 20) -> np.ndarray:
+    """Return the part of a mask that can be the towel: what hangs below the grasp point.
+
+    A towel held by one corner lies below the gripper, so whatever the depth band holds
+    higher up is the robot (the gripper and its arm, which are at the towel's depth and
+    join its mask at the grasp point). The rows more than ``margin`` pixels above the
+    grasp point are dropped (the pinched corner can stand up to about 20 pixels above
+    it) and the largest component of the rest kept. O(HW).
+
+    Raises
+    ------
+    InvalidDepthError
+        If nothing of the mask lies below the grasp point.
+
+    Notes
+    -----
+    :func:`analyse_towel` looks for edges only below the same row: with a gripper and arm
+    rendered into the simulated development towels (``benchmarks/towel_gripper.py``),
+    the sides at the lowest point were right on 20 of 46 with the arm straight up and 17
+    with it tilted by 45 degrees, against 30 without the robot; with the rows above
+    dropped, 29 and 30 (margins of 5, 10, 15 and 30 pixels: 26, 26, 23 and 26-28 of 46).
+
+    Examples
+    --------
+    >>> m = np.zeros((8, 6), bool); m[0:3, 2:4] = True; m[3:8, 0:6] = True  # arm, towel
+    >>> below_grasp(m, (3, 3), margin=0).sum(axis=1).tolist()
+    [0, 0, 0, 6, 6, 6, 6, 6]
+    """
+    kept = np.asarray(mask, dtype=bool).copy()
+    kept[:_cut_row(grasp_pixel, margin)] = False
+    if not kept.any():
+        raise InvalidDepthError("no towel in view below the grasp point")
+    return select_component(kept, blobs="largest")
+
+
+def _cut_row(grasp_pixel, margin: int = 20) -> int:
+    return max(0, int(np.floor(float(grasp_pixel[1]))) - int(margin))
+
+
 def _border_warning(mask: np.ndarray) -> tuple:
     sides = [name for name, edge in (("top", mask[0]), ("bottom", mask[-1]),
                                      ("left", mask[:, 0]), ("right", mask[:, -1]))
@@ -124,10 +164,13 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
     K : array_like of shape (3, 3), optional
         Camera intrinsics; with them the proposals carry camera-frame 3D points.
     grasp_pixel : array_like of shape (2,), optional
-        Where the gripper holds the towel, ``(x, y)`` pixels; by default the towel's
-        topmost point (:func:`top_of_mask`).
+        Where the gripper holds the towel, ``(x, y)`` pixels (a robot knows it from its
+        kinematics); by default the towel's topmost point (:func:`top_of_mask`), which
+        is wrong when the gripper or arm is in view.
     mask : ndarray of shape (H, W), bool, optional
-        The towel; by default the nearest depth band.
+        The towel, used as given. By default the nearest depth band, and with
+        ``grasp_pixel`` only what hangs below it (:func:`below_grasp`: the band also
+        holds the gripper and the arm).
     edge_params : EdgeParameters, optional
     params : TopologyParameters, optional
     working_width : int or None, default 640
@@ -178,12 +221,23 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
                                 "shape")
     grasp = top_of_mask(m) if grasp_pixel is None else np.asarray(grasp_pixel, float)
     t1 = time.perf_counter()
-    detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
+    if grasp_pixel is None or mask is not None:
+        detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
+    else:  # the depth band also holds the gripper and arm: no edges, no towel above
+        detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params,
+                                       from_row=_cut_row(grasp))
+        m = below_grasp(m, grasp)
+        detection = replace(detection, mask=m)
     t2 = time.perf_counter()
     topology = towel_topology(detection.graph, params=params)
     seconds = {k: v for k, v in detection.seconds.items() if k != "total"}
     seconds["segmentation"] = seconds.get("segmentation", 0.0) + (t1 - t0)
-    result = _finish(topology, z, K, m, detection, _border_warning(m), seconds, t2)
+    warnings = _border_warning(m)
+    if grasp_pixel is None and m[0].any():
+        warnings += ("the grasp point was taken as the towel's topmost point, which is on "
+                     "the image border: if the gripper or arm is in view, give the grasp "
+                     "pixel",)
+    result = _finish(topology, z, K, m, detection, warnings, seconds, t2)
     return result if k == 1 else _in_input_pixels(result, k, shape)
 
 

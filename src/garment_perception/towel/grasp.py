@@ -149,9 +149,11 @@ def visible_corners(topology: TowelTopology, *, depth_m=None, K=None, mask=None,
     A corner of the towel is where two of its sides meet at an angle, so in the edge
     graph it is a junction of two edges that turn by more than ``corner_angle``, or the
     free end of an edge (a hem that goes out of view at a corner). Junctions within
-    ``clearance`` pixels of G or L are not candidates, nor are junctions on an edge the
-    graph labels as a fold (:func:`~garment_perception.towel.topology.known_folds`: a
-    corner joins two hems). Candidates whose edges meet at a
+    ``clearance`` pixels of G or L are not candidates, nor are junctions above G (the
+    towel hangs below it: what lies higher is the pinched corner or the gripper), nor
+    junctions on an edge the graph labels as a fold
+    (:func:`~garment_perception.towel.topology.known_folds`: a corner joins two hems).
+    Candidates whose edges meet at a
     right angle (within ``right_angle`` degrees, in 3D with depth and ``K``:
     :func:`corner_angle_3d`) come first, as the cloth's corners do; within each group
     the neighbours of the grasp corner hang farthest out from the diagonal, so they are
@@ -177,7 +179,7 @@ def visible_corners(topology: TowelTopology, *, depth_m=None, K=None, mask=None,
     found, square = [], []
     for j in g.junctions:
         if min(np.hypot(*(j.xy - G)), np.hypot(*(j.xy - L))) < clearance \
-                or folds.intersection(j.edges):
+                or j.xy[1] <= G[1] or folds.intersection(j.edges):
             continue
         if j.degree == 1:
             how = "end"

@@ -1,0 +1,88 @@
+"""The towel analysis with the robot in view (needs the simulated towels' gt.npz).
+
+The simulator renders the towel alone; a real depth image also shows the gripper that
+holds it and the arm behind the gripper. Each simulated towel is rendered again with a
+gripper (a 4 x 3 x 10 cm box round the grasp point) and an arm (a 7 x 7 x 45 cm box
+rising from the gripper, straight up or tilted 45 degrees to one side), and analysed
+with the grasp pixel given, as a robot knows it from its kinematics: by default (only
+what hangs below the grasp point is the towel, ``towel.analysis.below_grasp``) and with the whole
+depth band as the towel's mask. Run ``python benchmarks/towel_gripper.py TOWELS``; it
+prints one line per setting.
+"""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from garment_perception.bench.towel import score_towel, side_names
+from garment_perception.errors import GarmentPerceptionError
+from garment_perception.imaging.depth import depth_band_mask, depth_to_metres
+from garment_perception.sim.render import depth_to_millimetres, render
+from garment_perception.towel import analyse_towel, read_edge_graph
+
+# a unit cube's 8 corners and 12 triangles
+_CUBE = np.array([[x, y, z] for x in (-.5, .5) for y in (-.5, .5) for z in (0, 1)])
+_FACES = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
+                   [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+
+
+def box(base, size, tilt: float = 0.0):
+    """Return the vertices and triangles of a box standing on ``base`` (world, z up).
+
+    ``size`` is (x, y, z) metres; the box leans by ``tilt`` radians towards +x.
+    """
+    v = _CUBE * np.asarray(size, float)
+    c, s = np.cos(tilt), np.sin(tilt)
+    v = v @ np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]]).T
+    return v + np.asarray(base, float), _FACES.copy()
+
+
+def robot(grasp_xyz, tilt: float):
+    """Return the gripper and arm meshes for a towel held at ``grasp_xyz``."""
+    gripper_v, gripper_t = box(np.asarray(grasp_xyz) - [0, 0, 0.02], (0.04, 0.03, 0.10))
+    arm_v, arm_t = box(np.asarray(grasp_xyz) + [0, 0, 0.08], (0.07, 0.07, 0.45), tilt)
+    return np.vstack([gripper_v, arm_v]), np.vstack([gripper_t, arm_t + len(gripper_v)])
+
+
+def main(folder: str) -> None:
+    """Print, per scene and mask, the sides at L right and the first grasp within 5 cm."""
+    scenes = {"towel alone": None, "arm straight up": 0.0, "arm tilted 45 deg": np.pi / 4}
+    masks = ("below the grasp point (default)", "whole depth band")
+    counts = {(scene, how): [0, 0] for scene in scenes for how in masks}
+    n = 0
+    for sample in sorted(p for p in Path(folder).iterdir() if p.is_dir()):
+        meta = json.loads((sample / "meta.json").read_text(encoding="utf-8"))
+        if meta.get("garment") != "towel" or side_names(meta) is None:
+            continue
+        gt = np.load(sample / "gt.npz")
+        truth = read_edge_graph(sample / "edge_graph.json")
+        held = meta["grippers"][meta["steps"][-1]["gripper"]]["xyz"]
+        n += 1
+        exact = None
+        for scene, tilt in scenes.items():
+            v, t = gt["vertices"], gt["triangles"]
+            if tilt is not None:
+                rv, rt = robot(held, tilt * (-1) ** n)  # alternate the side it leans to
+                v, t = np.vstack([v, rv]), np.vstack([t, rt + len(v)])
+            r = render(v, t, gt["K"], camera_from_world=gt["camera_from_world"])
+            depth = depth_to_metres(depth_to_millimetres(r.depth))
+            exact = depth if exact is None else exact  # the towel alone: for 3D truth
+            for how in masks:
+                mask = depth_band_mask(depth) if how == "whole depth band" else None
+                try:
+                    a = analyse_towel(depth, gt["K"], truth.grasp_pixel, mask=mask)
+                except GarmentPerceptionError as exc:  # a miss, and said
+                    print(f"{sample.name}, {scene}, {how}: {exc}")
+                    continue
+                row = score_towel(a, truth, meta, exact)
+                counts[scene, how][0] += row["topology_correct"]
+                counts[scene, how][1] += row["grasp_success"]
+    for (scene, how), (topo, grasp) in counts.items():
+        print(f"{scene}, mask {how}: sides at L right {topo}/{n}, first grasp within "
+              f"5 cm {grasp}/{n} ({100 * grasp / n:.1f} %)")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
