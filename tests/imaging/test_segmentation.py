@@ -8,6 +8,7 @@ from garment_perception.imaging.depth import (
     back_project,
     depth_band_mask,
     depth_to_metres,
+    object_depth_range,
     read_intrinsics,
 )
 from garment_perception.imaging.segmentation import clean_mask, grabcut_mask
@@ -101,6 +102,30 @@ def test_the_depth_band_keeps_the_nearest_object():
     assert m[30, 30] and not m[2, 50] and m.sum() == 40 * 20
     with pytest.raises(InvalidDepthError, match="no valid depth between"):
         depth_band_mask(d, near=0.1, far=0.2)
+
+
+def _towel_before_a_wall(gap_m):
+    """A towel held at its top, a flap 5 cm in front of its lower part, a wall behind."""
+    d = np.zeros((120, 120), np.float32)
+    d[:, :100] = 1.0 + 0.05 + gap_m       # the wall, behind the towel's back (1.05 m)
+    d[10:110, 30:70] = np.linspace(1.0, 1.05, 100)[:, None]  # sloping back
+    d[70:110, 50:70] = 0.97               # the flap, a jump in front
+    return d
+
+
+@pytest.mark.parametrize("gap_m", [0.1, 0.3])
+def test_the_object_s_depths_leave_out_a_wall_close_behind(gap_m):
+    d = _towel_before_a_wall(gap_m)
+    assert depth_band_mask(d, radius=0).sum() > 100 * 100  # the band holds the wall
+    near, far = object_depth_range(d, (50, 10))
+    m = depth_band_mask(d, near=near, far=far, radius=0)
+    assert m.sum() == 100 * 40  # the towel and its flap, though the flap is a jump away
+    assert not m[:, :30].any() and not m[:10].any()
+
+
+def test_the_object_s_depths_need_valid_pixels():
+    with pytest.raises(InvalidDepthError, match="no valid pixel"):
+        object_depth_range(np.zeros((20, 20), np.uint16), (5, 5))
 
 
 def test_back_projection_inverts_the_pinhole():

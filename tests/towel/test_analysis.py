@@ -65,6 +65,16 @@ def test_the_gripper_and_arm_above_the_grasp_point_are_not_read_as_towel():
     assert given.detection.mask[:50].any()
 
 
+def test_a_wall_close_behind_the_towel_is_not_the_towel():
+    towel = _flat_towel()
+    walled = np.where(towel > 0, towel, 1100).astype(np.uint16)  # 10 cm behind
+    alone = analyse_towel(towel, K, (160, 20))
+    a = analyse_towel(walled, K, (160, 20))
+    assert (a.detection.mask == alone.detection.mask).all()
+    assert [np.round(p.pixel).tolist() for p in a.proposals] == \
+        [np.round(p.pixel).tolist() for p in alone.proposals]
+
+
 def test_below_grasp_keeps_what_hangs_below_and_refuses_nothing():
     m = np.zeros((60, 40), bool)
     m[0:30, 18:22] = True                 # the arm

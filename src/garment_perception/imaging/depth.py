@@ -7,13 +7,14 @@ with NaN where invalid.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
 from garment_perception.errors import InvalidDepthError
 from garment_perception.imaging.segmentation import clean_mask
 
-__all__ = ["depth_to_metres", "depth_band_mask", "back_project", "intrinsics_from_dict",
-           "read_intrinsics"]
+__all__ = ["depth_to_metres", "depth_band_mask", "object_depth_range", "back_project",
+           "intrinsics_from_dict", "read_intrinsics"]
 
 
 def depth_to_metres(depth) -> np.ndarray:
@@ -105,6 +106,96 @@ def depth_band_mask(depth, *, near: float | None = None, far: float | None = Non
     if not inside.any():
         raise InvalidDepthError(f"no valid depth between {near:.3f} and {far:.3f} m")
     return clean_mask(inside, radius=radius)
+
+
+def object_depth_range(depth, seed, *, step: float = 0.02, gap: float = 0.08,
+                       band: float = 0.6, reach: int = 10) -> tuple[float, float]:
+    """Return the depths ``(near, far)`` of the object at a pixel, apart from what is behind.
+
+    The nearest depth band (:func:`depth_band_mask`) also holds a wall or a screen less
+    than ``band`` behind the object. Here the object's surface is grown from ``seed``
+    over neighbouring pixels whose depths differ by less than ``step``, and its range
+    ends ``gap`` behind the farthest point reached. Parts of the object cut off from the
+    seed by a jump (a layer hanging in front of another, or seen through a gap) stay in
+    the range as long as they are no farther than that, so the seed should be where the
+    object's parts meet: for a towel held by a corner, the grasp point.
+
+    Parameters
+    ----------
+    depth : ndarray of shape (H, W)
+        Depth in any form :func:`depth_to_metres` accepts.
+    seed : array_like of shape (2,)
+        ``(x, y)`` pixel on or next to the object: the nearest point within ``reach``
+        pixels of it starts the growth (else the band pixel closest to it).
+    step : float
+        Metres: the largest depth step between neighbours on the object's surface.
+    gap : float
+        Metres: the least gap between the object and the background behind it.
+    band : float
+        Metres: the depth of the nearest band the object is looked for in (it starts
+        5 cm before the nearest 1 % of valid pixels, as in :func:`depth_band_mask`).
+    reach : int
+        Pixels.
+
+    Returns
+    -------
+    (float, float)
+        Metres, for :func:`depth_band_mask`'s ``near`` and ``far``.
+
+    Raises
+    ------
+    InvalidDepthError
+        If the image has no valid pixel, or none in the band.
+
+    Notes
+    -----
+    O(HW). On the simulated hanging towels, which have no background, the mask in the
+    range grown from the grasp point is the band's on all 212 images (development and
+    held-out, exact and noisy; with ``gap`` 6 cm on 210: a layer behind a jump was cut
+    off), for ``step`` 2, 3 or 4 cm. With a wall behind them:
+    ``benchmarks/towel_scene.py``.
+
+    Examples
+    --------
+    A towel 20 cm in front of a wall that fills three quarters of the view:
+
+    >>> d = np.zeros((40, 40), np.uint16); d[:, :30] = 1200; d[10:30, 10:20] = 1000
+    >>> int(depth_band_mask(d, radius=0).sum())
+    1200
+    >>> near, far = object_depth_range(d, (15, 10))
+    >>> round(near, 2), round(far, 2)
+    (0.95, 1.08)
+    >>> int(depth_band_mask(d, near=near, far=far, radius=0).sum())
+    200
+    """
+    z = depth_to_metres(depth)
+    valid = np.isfinite(z)
+    if not valid.any():
+        raise InvalidDepthError("the depth image has no valid pixel")
+    near = float(np.percentile(z[valid], 1)) - 0.05
+    with np.errstate(invalid="ignore"):
+        inside = valid & (z >= near) & (z <= near + band)
+    if not inside.any():
+        raise InvalidDepthError(f"no valid depth between {near:.3f} and {near + band:.3f} m")
+    surface = np.where(inside, z, 1e3).astype(np.float32)  # outside: never reached
+    # start at the nearest point within `reach` pixels of the seed (the seed itself may
+    # see past a thin object), near itself and by its 5 x 5 median (not a lone flying
+    # pixel, nor a background pixel beside the object), else at the band pixel closest
+    x, y = (int(round(float(v))) for v in seed[:2])
+    y0, x0 = max(y - reach, 0), max(x - reach, 0)
+    window = surface[y0:y + reach + 1, x0:x + reach + 1]
+    if window.size and window.min() < 1e3:
+        smooth = np.maximum(window, cv2.medianBlur(np.ascontiguousarray(window), 5))
+        dy, dx = np.unravel_index(np.argmin(smooth), window.shape)
+        start = (x0 + int(dx), y0 + int(dy))
+    else:
+        ys, xs = np.nonzero(inside)
+        i = np.argmin((xs - float(seed[0])) ** 2 + (ys - float(seed[1])) ** 2)
+        start = (int(xs[i]), int(ys[i]))
+    grown = np.zeros((z.shape[0] + 2, z.shape[1] + 2), np.uint8)
+    # 8-connected, each step compared with the neighbour (a floating range), mask only
+    cv2.floodFill(surface, grown, start, 0, step, step, 8 | cv2.FLOODFILL_MASK_ONLY | (1 << 8))
+    return near, float(z[grown[1:-1, 1:-1] > 0].max()) + gap
 
 
 def back_project(pixels, depth_m, K) -> np.ndarray:

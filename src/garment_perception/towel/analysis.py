@@ -16,9 +16,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from garment_perception.errors import InvalidDepthError
-from garment_perception.imaging.depth import depth_band_mask, depth_to_metres
+from garment_perception.imaging.depth import depth_to_metres
 from garment_perception.imaging.masks import select_component
-from garment_perception.towel.edges import EdgeDetection, EdgeParameters, detect_towel_edges
+from garment_perception.towel.edges import (
+    EdgeDetection,
+    EdgeParameters,
+    detect_towel_edges,
+    segment_towel,
+)
 from garment_perception.towel.graph import EdgeGraph
 from garment_perception.towel.grasp import grasp_proposals, visible_corners
 from garment_perception.towel.topology import TopologyParameters, TowelTopology, towel_topology
@@ -104,11 +109,13 @@ def below_grasp(mask: np.ndarray, grasp_pixel, *, margin: int = 20) -> np.ndarra
 
     Notes
     -----
-    :func:`analyse_towel` looks for edges only below the same row: with a gripper and arm
-    rendered into the simulated development towels (``benchmarks/towel_gripper.py``),
-    the sides at the lowest point were right on 20 of 46 with the arm straight up and 17
-    with it tilted by 45 degrees, against 30 without the robot; with the rows above
-    dropped, 29 and 30 (margins of 5, 10, 15 and 30 pixels: 26, 26, 23 and 26-28 of 46).
+    :func:`analyse_towel` looks for edges only below the same row. With a gripper and arm
+    rendered into the simulated development towels (``benchmarks/towel_scene.py``, exact
+    depth) the sides at the lowest point were right on 20 of 46 with the arm straight up
+    and 17 with it leaning by 45 degrees, against 30 without the robot; with the rows
+    above dropped, 29 and 30 (margins of 5, 10, 15 and 30 pixels: 26, 26, 23 and 26-28
+    of 46). On noisy depth and on the held-out towels it made no difference beyond
+    3 towels either way.
 
     Examples
     --------
@@ -168,8 +175,10 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
         kinematics); by default the towel's topmost point (:func:`top_of_mask`), which
         is wrong when the gripper or arm is in view.
     mask : ndarray of shape (H, W), bool, optional
-        The towel, used as given. By default the nearest depth band, and with
-        ``grasp_pixel`` only what hangs below it (:func:`below_grasp`: the band also
+        The towel, used as given. By default
+        :func:`~garment_perception.towel.edges.segment_towel` (with ``grasp_pixel``, the
+        surface grown from it: a wall close behind is not the towel), and with
+        ``grasp_pixel`` only what hangs below it (:func:`below_grasp`: that surface also
         holds the gripper and the arm).
     edge_params : EdgeParameters, optional
     params : TopologyParameters, optional
@@ -215,7 +224,10 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
         mask = None if mask is None else np.asarray(mask, dtype=bool)[::k, ::k]
         K = None if K is None else np.diag([1.0 / k, 1.0 / k, 1.0]) @ np.asarray(K, float)
         grasp_pixel = None if grasp_pixel is None else np.asarray(grasp_pixel, float) / k
-    m = depth_band_mask(z) if mask is None else np.asarray(mask, dtype=bool)
+    if mask is None:
+        z, m = segment_towel(z, grasp_pixel)
+    else:
+        m = np.asarray(mask, dtype=bool)
     if m.shape != z.shape or not m.any():
         raise InvalidDepthError("no towel in view: the mask is empty or not the depth's "
                                 "shape")

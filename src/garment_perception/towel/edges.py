@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from garment_perception.imaging.depth import depth_band_mask, depth_to_metres
+from garment_perception.imaging.depth import depth_band_mask, depth_to_metres, object_depth_range
 from garment_perception.imaging.masks import bounding_slices
 from garment_perception.towel.graph import (
     HORIZONTAL,
@@ -31,7 +31,7 @@ from garment_perception.towel.graph import (
 from garment_perception.towel.junctions import link_edges
 
 __all__ = ["EdgeParameters", "EdgeDetection", "hough_segments", "depth_edge_pixels",
-           "detect_towel_edges"]
+           "segment_towel", "detect_towel_edges"]
 
 CATEGORIES = (VERTICAL, RIGHT, LEFT, HORIZONTAL)
 
@@ -153,6 +153,36 @@ def depth_edge_pixels(depth_m: np.ndarray, mask: np.ndarray, *, jump: float) -> 
     return thin > 0
 
 
+def segment_towel(depth_m: np.ndarray, grasp_pixel=None) -> tuple[np.ndarray, np.ndarray]:
+    """Return a hanging towel's depth and mask, apart from what is behind it.
+
+    With the grasp pixel, the towel is the nearest depth band within the depths of the
+    surface grown from it (:func:`~garment_perception.imaging.depth.object_depth_range`:
+    a wall close behind is left out), and whatever lies farther is set to NaN, as if the
+    camera saw nothing there (a wall seen through a gap between layers then makes no
+    edge, as no return does not). Without it, the whole nearest depth band
+    (:func:`~garment_perception.imaging.depth.depth_band_mask`: growing from the nearest
+    point instead could stop at a layer hanging in front of the rest).
+
+    Parameters
+    ----------
+    depth_m : ndarray of shape (H, W), float32
+        Metres, NaN where invalid.
+    grasp_pixel : array_like of shape (2,), optional
+
+    Returns
+    -------
+    (ndarray of shape (H, W), ndarray of shape (H, W) bool)
+        The depth (a copy where changed) and the towel's mask. O(HW).
+    """
+    if grasp_pixel is None:
+        return depth_m, depth_band_mask(depth_m)
+    near, far = object_depth_range(depth_m, grasp_pixel)
+    with np.errstate(invalid="ignore"):
+        z = np.where(depth_m <= far, depth_m, np.float32(np.nan))
+    return z, depth_band_mask(z, near=near, far=far)
+
+
 def detect_towel_edges(depth, *, mask=None, grasp_pixel=None, from_row: int = 0,
                        params: EdgeParameters | None = None) -> EdgeDetection:
     """Find a hanging towel's edges and junctions in a depth image.
@@ -162,8 +192,7 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None, from_row: int = 0,
     depth : ndarray of shape (H, W)
         uint16 millimetres (0 invalid) or float metres (NaN invalid).
     mask : ndarray of shape (H, W), bool, optional
-        The towel; by default the nearest depth band
-        (:func:`~garment_perception.imaging.depth.depth_band_mask`).
+        The towel; by default :func:`segment_towel`.
     grasp_pixel : array_like of shape (2,), optional
         Recorded in the graph.
     from_row : int, default 0
@@ -190,7 +219,10 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None, from_row: int = 0,
     p = params or EdgeParameters()
     t0 = time.perf_counter()
     z = depth_to_metres(depth)
-    m = depth_band_mask(z) if mask is None else np.asarray(mask, dtype=bool)
+    if mask is None:
+        z, m = segment_towel(z, grasp_pixel)
+    else:
+        m = np.asarray(mask, dtype=bool)
     t1 = time.perf_counter()
     # the towel fills a fraction of the frame (a sixth on the simulated towels): every
     # step below runs on its bounding box and the results are placed back in the frame
