@@ -10,8 +10,8 @@ simulated towel is rendered again
   point,
 
 and analysed with the grasp pixel given, as a robot knows it from its kinematics: with
-the default mask (``towel.edges.towel_mask`` and ``towel.analysis.below_grasp``) and
-with the whole nearest depth band as the towel. Run
+the default mask (``towel.edges.segment_towel``) and with the whole nearest depth band
+as the towel. Run
 ``python benchmarks/towel_scene.py TOWELS [--noisy]``; it prints one line per scene and
 mask (``--noisy``: the scene through the simulator's sensor-noise model).
 """

@@ -9,7 +9,6 @@ from typer.testing import CliRunner
 from garment_perception.cli.main import app
 from garment_perception.errors import GarmentPerceptionError, InvalidDepthError
 from garment_perception.towel import analyse_edge_graph, analyse_towel, read_edge_graph
-from garment_perception.towel.analysis import below_grasp
 from garment_perception.towel.junctions import _graph_from_polylines
 
 from tests.cli_checks import one_line_error
@@ -51,18 +50,14 @@ def _with_arm(depth, grasp=(160, 20), mm=1000):
     return depth
 
 
-def test_the_gripper_and_arm_above_the_grasp_point_are_not_read_as_towel():
+def test_the_gripper_and_arm_above_the_grasp_point_give_no_corner_to_grasp():
     towel = _flat_towel(np.array([[160, 70], [90, 150], [170, 235], [250, 180]], np.int32))
     alone = analyse_towel(towel, K, (160, 70))
     held = analyse_towel(_with_arm(towel, (160, 70)), K, (160, 70))
-    assert not held.detection.mask[:50].any()
-    assert not held.detection.edge_pixels[:50].any()
+    assert held.detection.mask[:50].any()  # the arm is at the towel's depth
+    assert all(c.pixel[1] > 70 for c in held.corners[2:])
     assert [np.round(p.pixel, -1).tolist() for p in held.proposals] == \
         [np.round(p.pixel, -1).tolist() for p in alone.proposals]
-    # a mask given is used as it is
-    band = _with_arm(towel, (160, 70)) > 0
-    given = analyse_towel(_with_arm(towel, (160, 70)), K, (160, 70), mask=band)
-    assert given.detection.mask[:50].any()
 
 
 def test_a_wall_close_behind_the_towel_is_not_the_towel():
@@ -73,16 +68,6 @@ def test_a_wall_close_behind_the_towel_is_not_the_towel():
     assert (a.detection.mask == alone.detection.mask).all()
     assert [np.round(p.pixel).tolist() for p in a.proposals] == \
         [np.round(p.pixel).tolist() for p in alone.proposals]
-
-
-def test_below_grasp_keeps_what_hangs_below_and_refuses_nothing():
-    m = np.zeros((60, 40), bool)
-    m[0:30, 18:22] = True                 # the arm
-    m[30:60, 5:35] = True                 # the towel
-    kept = below_grasp(m, (20, 30), margin=10)
-    assert not kept[:20].any() and kept[20:].sum() == 10 * 4 + 30 * 30
-    with pytest.raises(InvalidDepthError, match="below the grasp point"):
-        below_grasp(m[:20], (20, 50))
 
 
 def test_a_grasp_point_guessed_on_the_image_border_is_warned_about():

@@ -17,7 +17,6 @@ import numpy as np
 
 from garment_perception.errors import InvalidDepthError
 from garment_perception.imaging.depth import depth_to_metres
-from garment_perception.imaging.masks import select_component
 from garment_perception.towel.edges import (
     EdgeDetection,
     EdgeParameters,
@@ -28,7 +27,7 @@ from garment_perception.towel.graph import EdgeGraph
 from garment_perception.towel.grasp import grasp_proposals, visible_corners
 from garment_perception.towel.topology import TopologyParameters, TowelTopology, towel_topology
 
-__all__ = ["TowelAnalysis", "analyse_edge_graph", "analyse_towel", "below_grasp", "top_of_mask"]
+__all__ = ["TowelAnalysis", "analyse_edge_graph", "analyse_towel", "top_of_mask"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,47 +92,6 @@ def top_of_mask(mask: np.ndarray) -> np.ndarray:
     return np.array([np.flatnonzero(mask[y]).mean(), float(y)])
 
 
-def below_grasp(mask: np.ndarray, grasp_pixel, *, margin: int = 20) -> np.ndarray:
-    """Return the part of a mask that can be the towel: what hangs below the grasp point.
-
-    A towel held by one corner lies below the gripper, so whatever the depth band holds
-    higher up is the robot (the gripper and its arm, which are at the towel's depth and
-    join its mask at the grasp point). The rows more than ``margin`` pixels above the
-    grasp point are dropped (the pinched corner can stand up to about 20 pixels above
-    it) and the largest component of the rest kept. O(HW).
-
-    Raises
-    ------
-    InvalidDepthError
-        If nothing of the mask lies below the grasp point.
-
-    Notes
-    -----
-    :func:`analyse_towel` looks for edges only below the same row. With a gripper and arm
-    rendered into the simulated development towels (``benchmarks/towel_scene.py``, exact
-    depth) the sides at the lowest point were right on 20 of 46 with the arm straight up
-    and 17 with it leaning by 45 degrees, against 30 without the robot; with the rows
-    above dropped, 29 and 30 (margins of 5, 10, 15 and 30 pixels: 26, 26, 23 and 26-28
-    of 46). On noisy depth and on the held-out towels it made no difference beyond
-    3 towels either way.
-
-    Examples
-    --------
-    >>> m = np.zeros((8, 6), bool); m[0:3, 2:4] = True; m[3:8, 0:6] = True  # arm, towel
-    >>> below_grasp(m, (3, 3), margin=0).sum(axis=1).tolist()
-    [0, 0, 0, 6, 6, 6, 6, 6]
-    """
-    kept = np.asarray(mask, dtype=bool).copy()
-    kept[:_cut_row(grasp_pixel, margin)] = False
-    if not kept.any():
-        raise InvalidDepthError("no towel in view below the grasp point")
-    return select_component(kept, blobs="largest")
-
-
-def _cut_row(grasp_pixel, margin: int = 20) -> int:
-    return max(0, int(np.floor(float(grasp_pixel[1]))) - int(margin))
-
-
 def _border_warning(mask: np.ndarray) -> tuple:
     sides = [name for name, edge in (("top", mask[0]), ("bottom", mask[-1]),
                                      ("left", mask[:, 0]), ("right", mask[:, -1]))
@@ -177,9 +135,7 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
     mask : ndarray of shape (H, W), bool, optional
         The towel, used as given. By default
         :func:`~garment_perception.towel.edges.segment_towel` (with ``grasp_pixel``, the
-        surface grown from it: a wall close behind is not the towel), and with
-        ``grasp_pixel`` only what hangs below it (:func:`below_grasp`: that surface also
-        holds the gripper and the arm).
+        surface grown from it: a wall close behind is not the towel).
     edge_params : EdgeParameters, optional
     params : TopologyParameters, optional
     working_width : int or None, default 640
@@ -233,13 +189,7 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
                                 "shape")
     grasp = top_of_mask(m) if grasp_pixel is None else np.asarray(grasp_pixel, float)
     t1 = time.perf_counter()
-    if grasp_pixel is None or mask is not None:
-        detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
-    else:  # the depth band also holds the gripper and arm: no edges, no towel above
-        detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params,
-                                       from_row=_cut_row(grasp))
-        m = below_grasp(m, grasp)
-        detection = replace(detection, mask=m)
+    detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
     t2 = time.perf_counter()
     topology = towel_topology(detection.graph, params=params)
     seconds = {k: v for k, v in detection.seconds.items() if k != "total"}

@@ -183,7 +183,7 @@ def segment_towel(depth_m: np.ndarray, grasp_pixel=None) -> tuple[np.ndarray, np
     return z, depth_band_mask(z, near=near, far=far)
 
 
-def detect_towel_edges(depth, *, mask=None, grasp_pixel=None, from_row: int = 0,
+def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
                        params: EdgeParameters | None = None) -> EdgeDetection:
     """Find a hanging towel's edges and junctions in a depth image.
 
@@ -195,10 +195,6 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None, from_row: int = 0,
         The towel; by default :func:`segment_towel`.
     grasp_pixel : array_like of shape (2,), optional
         Recorded in the graph.
-    from_row : int, default 0
-        Edges are kept from this row down: the rows above show the gripper and the arm
-        (:func:`~garment_perception.towel.analysis.below_grasp`). The mask is not cut, so
-        the row itself is no edge.
     params : EdgeParameters, optional
 
     Returns
@@ -229,9 +225,7 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None, from_row: int = 0,
     # (a margin wider than the inpainting radius: the same fill as over the frame)
     box = bounding_slices(m, margin=4) or (slice(0, m.shape[0]), slice(0, m.shape[1]))
     edge_pixels = np.zeros(m.shape, bool)
-    pixels = depth_edge_pixels(z[box], m[box], jump=p.jump)
-    pixels[:max(0, from_row - box[0].start)] = False
-    edge_pixels[box] = pixels
+    edge_pixels[box] = pixels = depth_edge_pixels(z[box], m[box], jump=p.jump)
     offset = np.array([box[1].start, box[0].start], dtype=np.float64)
     t2 = time.perf_counter()
     # over the whole frame: the probabilistic transform visits the pixels in an order
