@@ -7,7 +7,7 @@ import pytest
 from typer.testing import CliRunner
 
 from garment_perception.cli.main import app
-from garment_perception.errors import GarmentPerceptionError, InvalidDepthError
+from garment_perception.errors import BadImageError, GarmentPerceptionError, InvalidDepthError
 from garment_perception.towel import analyse_edge_graph, analyse_towel, read_edge_graph
 from garment_perception.towel.junctions import _graph_from_polylines
 
@@ -141,6 +141,14 @@ def test_cli_towel_prints_json_and_writes_the_picture(tmp_path):
     assert cv2.imread(str(tmp_path / "t.png")).shape[1] > 2 * 320
     r = runner.invoke(app, ["towel", str(depth)])
     assert r.exit_code == 0 and "grasp: corner at" in r.output
+
+
+@pytest.mark.parametrize("grasp, message", [
+    ((np.nan, 3), "two finite numbers"), ((1, 2, 3), "two finite numbers"),
+    ((1000, 10), "outside the 320 x 240 image"), ((-5, 10), "outside")])
+def test_a_bad_grasp_pixel_is_a_clear_error(grasp, message):
+    with pytest.raises(BadImageError, match=message):
+        analyse_towel(_flat_towel(), K, grasp)
 
 
 def test_cli_towel_bad_input_is_one_line(tmp_path):

@@ -40,7 +40,8 @@ def towel_command(
                               "the towel's topmost point)."),
     mask: Path = typer.Option(None, "--mask", help="The towel's mask (an image, nonzero "
                               "= towel), used as given; by default the nearest depth "
-                              "band, below the grasp point when --grasp is given."),
+                              "band (with --grasp, only as deep as the towel grown "
+                              "from it: a wall behind is left out)."),
     from_graph: bool = typer.Option(False, "--from-graph", help="DEPTH is an edge graph "
                                     "(JSON, garment-perception/towel-edge-graph/1)."),
     json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),

@@ -193,8 +193,9 @@ def object_depth_range(depth, seed, *, step: float = 0.02, gap: float = 0.08,
         i = np.argmin((xs - float(seed[0])) ** 2 + (ys - float(seed[1])) ** 2)
         start = (int(xs[i]), int(ys[i]))
     grown = np.zeros((z.shape[0] + 2, z.shape[1] + 2), np.uint8)
-    # 8-connected, each step compared with the neighbour (a floating range), mask only
-    cv2.floodFill(surface, grown, start, 0, step, step, 8 | cv2.FLOODFILL_MASK_ONLY | (1 << 8))
+    # 8-connected, each step compared with the neighbour (a floating range), writing 1
+    # (bits 8-15 of the flags) into the mask only
+    cv2.floodFill(surface, grown, start, 0, step, step, 8 | (1 << 8) | cv2.FLOODFILL_MASK_ONLY)
     return near, float(z[grown[1:-1, 1:-1] > 0].max()) + gap
 
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from garment_perception.errors import InvalidDepthError
+from garment_perception.errors import BadImageError, InvalidDepthError
 from garment_perception.imaging.depth import depth_to_metres
 from garment_perception.towel.edges import (
     EdgeDetection,
@@ -153,6 +153,8 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
 
     Raises
     ------
+    BadImageError
+        If the grasp pixel is not two finite numbers inside the image.
     InvalidDepthError
         If the depth image is not 2-D, has no valid pixel, or shows no towel.
     TowelTopologyError
@@ -174,6 +176,7 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
     t0 = time.perf_counter()
     z = depth_to_metres(depth)
     shape = z.shape
+    grasp_pixel = _checked_pixel(grasp_pixel, shape)
     k = 1 if working_width is None else max(1, shape[1] // int(working_width))
     if k > 1:  # pixel k * (x, y) of the input is pixel (x, y) here
         z = z[::k, ::k]
@@ -201,6 +204,20 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
                      "pixel",)
     result = _finish(topology, z, K, m, detection, warnings, seconds, t2)
     return result if k == 1 else _in_input_pixels(result, k, shape)
+
+
+def _checked_pixel(pixel, shape: tuple):
+    """Return ``pixel`` as two floats inside an image of ``shape`` (None stays None)."""
+    if pixel is None:
+        return None
+    xy = np.asarray(pixel, dtype=np.float64).ravel()
+    if xy.shape != (2,) or not np.isfinite(xy).all():
+        raise BadImageError(f"the grasp pixel must be two finite numbers (x, y), got "
+                            f"{pixel!r}")
+    if not (0 <= xy[0] < shape[1] and 0 <= xy[1] < shape[0]):
+        raise BadImageError(f"the grasp pixel ({xy[0]:g}, {xy[1]:g}) is outside the "
+                            f"{shape[1]} x {shape[0]} image")
+    return xy
 
 
 def _in_input_pixels(a: TowelAnalysis, k: int, shape: tuple) -> TowelAnalysis:

@@ -153,13 +153,12 @@ def visible_corners(topology: TowelTopology, *, depth_m=None, K=None, mask=None,
     towel hangs below it: what lies higher is the pinched corner or the gripper), nor
     junctions on an edge the graph labels as a fold
     (:func:`~garment_perception.towel.topology.known_folds`: a corner joins two hems).
-    Candidates whose edges meet at a
-    right angle (within ``right_angle`` degrees, in 3D with depth and ``K``:
-    :func:`corner_angle_3d`) come first, as the cloth's corners do; within each group
-    the neighbours of the grasp corner hang farthest out from the diagonal, so they are
-    ranked by their distance from it. Each is named by the side of the diagonal it lies
-    on in the best configuration (the far end of the ``"lower"`` side, or of the
-    ``"side_at_lowest"``).
+    Candidates whose edges meet at a right angle (within ``right_angle`` degrees, in 3D
+    with depth and ``K``: :func:`corner_angle_3d`) come first, as the cloth's corners
+    do; within each group the neighbours of the grasp corner hang farthest out from the
+    diagonal, so they are ranked by their distance from it. Each is named by the side of
+    the diagonal it lies on in the best configuration (the far end of the ``"lower"``
+    side, or of the ``"side_at_lowest"``).
 
     Returns
     -------
