@@ -143,6 +143,30 @@ def test_cli_towel_prints_json_and_writes_the_picture(tmp_path):
     assert r.exit_code == 0 and "grasp: corner at" in r.output
 
 
+@pytest.mark.parametrize("degrees", [30, -45])
+def test_a_rolled_camera_is_read_upright_when_up_is_given(degrees):
+    a = np.radians(degrees)
+    R2 = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    centre = np.array(K)[:2, 2]
+    A = np.hstack([R2, (centre - R2 @ centre)[:, None]])  # the rolled camera's pixels
+    level = _flat_towel(np.array([[160, 40], [100, 110], [165, 200], [230, 140]], np.int32))
+    rolled = cv2.warpAffine(level, A, (320, 240), flags=cv2.INTER_NEAREST)
+    up = np.array([np.sin(a), -np.cos(a), 0.0])  # (0, -1, 0) turned by the roll
+    grasp = R2 @ ([160, 40] - centre) + centre
+    upright = analyse_towel(level, K, (160, 40))
+    got = analyse_towel(rolled, K, grasp, up=up)
+    want = [R2 @ (p.pixel - centre) + centre for p in upright.proposals]
+    assert len(got.proposals) == len(want)
+    for p, w, q in zip(got.proposals, want, upright.proposals, strict=True):
+        assert np.hypot(*(p.pixel - w)) < 4
+        R = np.eye(3)
+        R[:2, :2] = R2
+        assert np.linalg.norm(p.point - R @ q.point) < 0.01  # in the rolled camera's frame
+    assert got.detection.mask.shape == rolled.shape
+    with pytest.raises(BadImageError, match="up must be a 3-vector"):
+        analyse_towel(rolled, K, grasp, up=(0, 0, 1))
+
+
 @pytest.mark.parametrize("grasp, message", [
     ((np.nan, 3), "two finite numbers"), ((1, 2, 3), "two finite numbers"),
     ((1000, 10), "outside the 320 x 240 image"), ((-5, 10), "outside")])
@@ -175,7 +199,7 @@ def test_cli_towel_reads_a_mask_and_refuses_a_wrong_one(tmp_path):
     cv2.imwrite(str(mask), np.zeros((10, 10), np.uint8))
     assert "not the depth's shape" in one_line_error(
         runner.invoke(app, ["towel", str(depth), "--mask", str(mask)]))
-    assert "--mask is for a depth image" in one_line_error(
+    assert "--mask and --up are for a depth image" in one_line_error(
         runner.invoke(app, ["towel", str(depth), "--mask", str(mask), "--from-graph"]))
 
 

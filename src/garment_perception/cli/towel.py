@@ -22,6 +22,15 @@ def _grasp(text: str | None):
     return np.array([x, y])
 
 
+def _up(text: str | None):
+    if text is None:
+        return None
+    try:
+        return np.array([float(v) for v in text.split(",")], dtype=np.float64)
+    except ValueError:
+        raise BadImageError(f"--up takes X,Y,Z in the camera frame, got {text!r}") from None
+
+
 def _mask(image: np.ndarray) -> np.ndarray:
     if image.ndim == 3:  # a mask saved in colour: any channel set
         image = image.max(axis=2)
@@ -42,6 +51,9 @@ def towel_command(
                               "= towel), used as given; by default the nearest depth "
                               "band (with --grasp, only as deep as the towel grown "
                               "from it: a wall behind is left out)."),
+    up: str = typer.Option(None, "--up", help="The world's up direction in the camera "
+                           "frame, X,Y,Z (default: the camera is upright, 0,-1,0); a "
+                           "rolled camera's image is read turned upright."),
     from_graph: bool = typer.Option(False, "--from-graph", help="DEPTH is an edge graph "
                                     "(JSON, garment-perception/towel-edge-graph/1)."),
     json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
@@ -54,9 +66,8 @@ def towel_command(
     from garment_perception.towel import analyse_edge_graph, analyse_towel, read_edge_graph
 
     K = read_intrinsics(intrinsics) if intrinsics is not None else None
-    if from_graph and mask is not None:
-        raise BadImageError("--mask is for a depth image; an edge graph has no pixels "
-                            "to mask")
+    if from_graph and (mask is not None or up is not None):
+        raise BadImageError("--mask and --up are for a depth image, not for an edge graph")
     if from_graph:
         graph = read_edge_graph(depth)
         if grasp is not None:
@@ -67,7 +78,7 @@ def towel_command(
     else:
         image = np.load(depth) if depth.suffix == ".npy" else read_image(depth)
         towel = None if mask is None else _mask(read_image(mask))
-        result = analyse_towel(image, K, _grasp(grasp), mask=towel)
+        result = analyse_towel(image, K, _grasp(grasp), mask=towel, up=_up(up))
     if json_out:
         print(json.dumps(result.to_dict(), indent=2))
     else:

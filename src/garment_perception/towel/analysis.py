@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field, replace
 
+import cv2
 import numpy as np
 
 from garment_perception.errors import BadImageError, InvalidDepthError
@@ -116,7 +117,7 @@ def _finish(topology: TowelTopology, depth_m, K, mask, detection, warnings, seco
     return TowelAnalysis(topology, corners, proposals, detection, warnings, seconds)
 
 
-def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
+def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
                   edge_params: EdgeParameters | None = None,
                   params: TopologyParameters | None = None,
                   working_width: int | None = 640) -> TowelAnalysis:
@@ -136,6 +137,14 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
         The towel, used as given. By default
         :func:`~garment_perception.towel.edges.segment_towel` (with ``grasp_pixel``, the
         surface grown from it: a wall close behind is not the towel).
+    up : array_like of shape (3,), optional
+        The world's up direction in the camera frame (from the robot's kinematics or an
+        IMU). The analysis reads "lowest" and "vertical" in the image, so a camera
+        rolled about its optical axis is undone first: the image is turned about the
+        principal point until ``up`` points to its top (exact for square pixels), read,
+        and the answer turned back (pixels in the input image, 3D points in the input
+        camera's frame; the edge categories in the JSON and the picture are then read
+        in the input image). By default the camera is taken as upright.
     edge_params : EdgeParameters, optional
     params : TopologyParameters, optional
     working_width : int or None, default 640
@@ -154,7 +163,8 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
     Raises
     ------
     BadImageError
-        If the grasp pixel is not two finite numbers inside the image.
+        If the grasp pixel is not two finite numbers inside the image, or ``up`` is not
+        a 3-vector with a component across the line of sight.
     InvalidDepthError
         If the depth image is not 2-D, has no valid pixel, or shows no towel.
     TowelTopologyError
@@ -177,6 +187,21 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None,
     z = depth_to_metres(depth)
     shape = z.shape
     grasp_pixel = _checked_pixel(grasp_pixel, shape)
+    turn = None if up is None else _upright_turn(up, K, shape)
+    if turn is not None:  # read the upright image, then answer in this one
+        A, R = turn
+        h, w = shape
+
+        def turned(image, fill):
+            return cv2.warpAffine(image, A, (w, h), flags=cv2.INTER_NEAREST,
+                                  borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
+
+        upright = analyse_towel(
+            turned(z, float("nan")), K,
+            None if grasp_pixel is None else A[:, :2] @ grasp_pixel + A[:, 2],
+            mask=None if mask is None else turned(np.asarray(mask, np.uint8), 0) > 0,
+            edge_params=edge_params, params=params, working_width=working_width)
+        return _turned_back(upright, A, R, shape)
     k = 1 if working_width is None else max(1, shape[1] // int(working_width))
     if k > 1:  # pixel k * (x, y) of the input is pixel (x, y) here
         z = z[::k, ::k]
@@ -218,6 +243,57 @@ def _checked_pixel(pixel, shape: tuple):
         raise BadImageError(f"the grasp pixel ({xy[0]:g}, {xy[1]:g}) is outside the "
                             f"{shape[1]} x {shape[0]} image")
     return xy
+
+
+def _upright_turn(up, K, shape: tuple):
+    """Return the turn that brings ``up`` to the image's top: (2 x 3 affine, 3 x 3).
+
+    The affine maps input pixels to upright ones about the principal point (the image
+    centre without ``K``); the rotation maps input camera-frame points to the upright
+    camera's. None when the camera is upright to within half a degree.
+    """
+    u = np.asarray(up, dtype=np.float64).ravel()
+    if u.shape != (3,) or not np.isfinite(u).all() or np.hypot(u[0], u[1]) < 1e-6:
+        raise BadImageError(f"up must be a 3-vector in the camera frame with a component "
+                            f"across the line of sight, got {up!r}")
+    phi = -np.pi / 2 - np.arctan2(u[1], u[0])  # turns (ux, uy) to (0, -1): image up
+    phi = (phi + np.pi) % (2 * np.pi) - np.pi
+    if abs(phi) < np.radians(0.5):
+        return None
+    c, s = np.cos(phi), np.sin(phi)
+    R2 = np.array([[c, -s], [s, c]])
+    centre = np.asarray(K, float)[:2, 2] if K is not None else \
+        np.array([(shape[1] - 1) / 2, (shape[0] - 1) / 2])
+    R = np.eye(3)
+    R[:2, :2] = R2
+    return np.hstack([R2, (centre - R2 @ centre)[:, None]]), R
+
+
+def _turned_back(a: TowelAnalysis, A: np.ndarray, R: np.ndarray, shape: tuple):
+    """Give an analysis of the upright image (:func:`_upright_turn`) in the input's."""
+    back = cv2.invertAffineTransform(A)
+    h, w = shape
+
+    def turned(image, fill):
+        return cv2.warpAffine(image, back, (w, h), flags=cv2.INTER_NEAREST,
+                              borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
+
+    def pixel(xy):
+        return back[:, :2] @ xy + back[:, 2]
+
+    t, d = a.topology, a.detection
+    mask = turned(d.mask.astype(np.uint8), 0) > 0
+    detection = replace(d, graph=d.graph.transformed(back), mask=mask,
+                        edge_pixels=turned(d.edge_pixels.astype(np.uint8), 0) > 0,
+                        categories=turned(d.categories.astype(np.int16), -1).astype(np.int8))
+    warnings = tuple(x for x in a.warnings if not x.startswith("the towel is cut by"))
+    return replace(a, topology=replace(t, graph=t.graph.transformed(back)),
+                   detection=detection,
+                   corners=tuple(replace(c, pixel=pixel(c.pixel)) for c in a.corners),
+                   proposals=tuple(replace(p, pixel=pixel(p.pixel),
+                                           point=None if p.point is None else R.T @ p.point)
+                                   for p in a.proposals),
+                   warnings=_border_warning(mask) + warnings)
 
 
 def _in_input_pixels(a: TowelAnalysis, k: int, shape: tuple) -> TowelAnalysis:

@@ -220,6 +220,31 @@ class EdgeGraph:
         return EdgeGraph(edges, junctions,
                          None if self.grasp_pixel is None else self.grasp_pixel * f, size)
 
+    def transformed(self, affine) -> EdgeGraph:
+        """Return the same graph with every pixel coordinate mapped by a 2 x 3 affine.
+
+        ``[x', y'] = affine @ [x, y, 1]``; the image size is kept (for a turn about a
+        point inside the image, say).
+
+        Examples
+        --------
+        >>> e = TowelEdge(0, np.array([[0.0, 0.0], [10.0, 5.0]]), (0, 1))
+        >>> g = EdgeGraph((e,), (Junction(0, e.polyline[0], (0,)),
+        ...                      Junction(1, e.polyline[1], (0,))), np.array([0.0, 0.0]))
+        >>> g.transformed([[0, -1, 0], [1, 0, 0]]).edges[0].polyline[-1].tolist()
+        [-5.0, 10.0]
+        """
+        A = np.asarray(affine, dtype=np.float64)
+
+        def mapped(xy):
+            return np.asarray(xy, dtype=np.float64) @ A[:, :2].T + A[:, 2]
+
+        edges = tuple(replace(e, polyline=mapped(e.polyline)) for e in self.edges)
+        junctions = tuple(replace(j, xy=mapped(j.xy)) for j in self.junctions)
+        return EdgeGraph(edges, junctions,
+                         None if self.grasp_pixel is None else mapped(self.grasp_pixel),
+                         self.image_size)
+
     def lowest_junction(self) -> Junction:
         """Return the junction lowest in the image (largest y).
 
