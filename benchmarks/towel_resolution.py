@@ -6,17 +6,15 @@ intrinsics scaled to match) and analysed at every pixel and at the working resol
 ``python benchmarks/towel_resolution.py TOWELS [SCALE]``; it prints one line per setting.
 """
 
-import json
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-from garment_perception.bench.towel import neighbour_corners, side_names
+from garment_perception.bench.towel import corner_held_towels, neighbour_corners
 from garment_perception.imaging.depth import depth_to_metres
 from garment_perception.sim.render import depth_to_millimetres, render
-from garment_perception.towel import analyse_towel, read_edge_graph
+from garment_perception.towel import analyse_towel
 
 
 def main(folder: str, scale: int = 2) -> None:
@@ -25,18 +23,14 @@ def main(folder: str, scale: int = 2) -> None:
     hits = {name: 0 for name in settings}
     times = {name: [] for name in settings}
     n = 0
-    for sample in sorted(p for p in Path(folder).iterdir() if p.is_dir()):
-        meta = json.loads((sample / "meta.json").read_text(encoding="utf-8"))
-        if meta.get("garment") != "towel" or side_names(meta) is None:
-            continue
-        gt = np.load(sample / "gt.npz")
+    for _, meta, truth, gt in corner_held_towels(folder):
         K = gt["K"].copy()
         K[:2] *= scale
         K[:2, 2] += (scale - 1) / 2  # the same pixel centres
         r = render(gt["vertices"], gt["triangles"], K, width=640 * scale,
                    height=480 * scale, camera_from_world=gt["camera_from_world"])
         depth = depth_to_metres(depth_to_millimetres(r.depth))
-        grasp = (read_edge_graph(sample / "edge_graph.json").grasp_pixel + 0.5) * scale - 0.5
+        grasp = (truth.grasp_pixel + 0.5) * scale - 0.5
         corners = [xyz for _, xyz, _ in neighbour_corners(meta)]
         n += 1
         for name, width in settings.items():

@@ -10,15 +10,14 @@ setting.
 
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from garment_perception.bench.towel import score_towel, side_names
+from garment_perception.bench.towel import corner_held_towels, score_towel
 from garment_perception.errors import GarmentPerceptionError
 from garment_perception.imaging.depth import depth_to_metres
 from garment_perception.sim.render import depth_to_millimetres, render
-from garment_perception.towel import analyse_towel, read_edge_graph
+from garment_perception.towel import analyse_towel
 
 
 def rolled_scene(gt, meta, truth, degrees: float):
@@ -42,12 +41,7 @@ def main(folder: str, rolls=(0.0, 10.0, 30.0)) -> None:
     """Print, per roll and setting, the sides at L right and the first grasp within 5 cm."""
     counts = {(r, given): [0, 0] for r in rolls for given in (False, True)}
     n = 0
-    for sample in sorted(p for p in Path(folder).iterdir() if p.is_dir()):
-        meta = json.loads((sample / "meta.json").read_text(encoding="utf-8"))
-        if meta.get("garment") != "towel" or side_names(meta) is None:
-            continue
-        gt = np.load(sample / "gt.npz")
-        truth = read_edge_graph(sample / "edge_graph.json")
+    for sample, meta, truth, gt in corner_held_towels(folder):
         n += 1
         for roll in rolls:
             depth, graph, turned, up = rolled_scene(gt, meta, truth, roll * (-1) ** n)

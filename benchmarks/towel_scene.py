@@ -16,18 +16,16 @@ as the towel. Run
 mask (``--noisy``: the scene through the simulator's sensor-noise model).
 """
 
-import json
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from garment_perception.bench.towel import score_towel, side_names
+from garment_perception.bench.towel import corner_held_towels, score_towel
 from garment_perception.errors import GarmentPerceptionError
 from garment_perception.imaging.depth import depth_band_mask, depth_to_metres
 from garment_perception.sim.camera import structured_light_noise
 from garment_perception.sim.render import depth_to_millimetres, render
-from garment_perception.towel import analyse_towel, read_edge_graph
+from garment_perception.towel import analyse_towel
 
 # a unit cube's 8 corners and 12 triangles
 _CUBE = np.array([[x, y, z] for x in (-.5, .5) for y in (-.5, .5) for z in (0, 1)])
@@ -74,12 +72,7 @@ def main(folder: str, noisy: bool = False) -> None:
     masks = ("default", "whole depth band")
     counts = {(scene, how): [0, 0] for scene in SCENES for how in masks}
     n = 0
-    for sample in sorted(p for p in Path(folder).iterdir() if p.is_dir()):
-        meta = json.loads((sample / "meta.json").read_text(encoding="utf-8"))
-        if meta.get("garment") != "towel" or side_names(meta) is None:
-            continue
-        gt = np.load(sample / "gt.npz")
-        truth = read_edge_graph(sample / "edge_graph.json")
+    for sample, meta, truth, gt in corner_held_towels(folder):
         n += 1
         exact = depth_to_metres(depth_to_millimetres(scene_depth(gt, meta, None, n)))
         for name, scene in SCENES.items():

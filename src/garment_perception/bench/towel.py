@@ -235,6 +235,21 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
             "neighbour_visible": any(visible for _, _, visible in truth_corners)}
 
 
+def corner_held_towels(folder):
+    """Yield each corner-held towel of a folder: ``(folder, meta, truth graph, gt.npz)``.
+
+    The samples of a ``garment simulate dataset --kind towel`` folder in name order,
+    passing over those not held by a corner. For the benchmark scripts that render the
+    simulated scenes again (``gt.npz`` holds the mesh and the camera).
+    """
+    for sample in sorted(p for p in Path(folder).iterdir() if p.is_dir()):
+        meta = json.loads((sample / "meta.json").read_text(encoding="utf-8"))
+        if meta.get("garment") != "towel" or side_names(meta) is None:
+            continue
+        yield (sample, meta, read_edge_graph(sample / "edge_graph.json"),
+               np.load(sample / "gt.npz"))
+
+
 def without_kinds(graph: EdgeGraph) -> EdgeGraph:
     """Return the graph with its hem and fold labels (and true sides) removed."""
     edges = tuple(replace(e, kind=None, side=None) for e in graph.edges)
