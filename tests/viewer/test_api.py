@@ -27,7 +27,7 @@ def test_the_openapi_schema_lists_every_task_with_its_upload_fields(client):
         op = schema["paths"][f"/api/{task}"]["post"]
         ref = op["requestBody"]["content"]["multipart/form-data"]["schema"]["$ref"]
         fields = schema["components"]["schemas"][ref.rsplit("/", 1)[1]]["properties"]
-        assert {"image", "depth", "mask", "intrinsics", "grasp"} <= set(fields)
+        assert {"image", "depth", "mask", "intrinsics", "grasp", "up"} <= set(fields)
     assert "/api/live.mjpg" in schema["paths"] and "/api/prototypes" in schema["paths"]
 
 
@@ -62,6 +62,10 @@ def test_the_depth_sample_gives_a_towel_result_with_grasps(client):
     first = out["result"]["proposals"][0]
     assert first["point_m"] is not None and len(first["pixel"]) == 2
     assert {"edge_pixels", "hough", "topology_and_grasps"} <= set(out["ms"])
+    r = client.post("/api/towel", files=_upload("depth", body),
+                    data={"intrinsics_json": K, "grasp": "320,40", "up": "0.2,-1,0"})
+    assert r.status_code == 200, r.text  # a camera rolled by 11 degrees, read upright
+    assert r.json()["result"]["proposals"]
 
 
 def test_fold_and_parse_answer_on_a_mask(client):
@@ -82,7 +86,8 @@ def test_the_prototype_library_has_outlines_per_type(client):
 
 @pytest.mark.parametrize("case", [
     "text", "truncated", "huge_dimensions", "oversized_body", "no_fields",
-    "towel_without_depth", "bad_intrinsics", "bad_grasp", "empty_file", "unknown_route",
+    "towel_without_depth", "bad_intrinsics", "bad_grasp", "bad_up", "empty_file",
+    "unknown_route",
     "wrong_method", "path_like_sample", "garment_missing"])
 def test_bad_requests_get_a_4xx_and_a_message_and_the_server_keeps_serving(client, case):
     good = _png(np.full((60, 80), 255, np.uint8))
@@ -114,6 +119,9 @@ def test_bad_requests_get_a_4xx_and_a_message_and_the_server_keeps_serving(clien
     elif case == "bad_grasp":
         r = client.post("/api/towel", files=_upload("depth", good), data={"grasp": "1"})
         expect, words = 400, "grasp"
+    elif case == "bad_up":
+        r = client.post("/api/towel", files=_upload("depth", good), data={"up": "0,1"})
+        expect, words = 400, "up"
     elif case == "empty_file":
         r = client.post("/api/classify", files=_upload("image", b""))
         expect, words = 400, "empty"

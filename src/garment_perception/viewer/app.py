@@ -161,17 +161,19 @@ async def _read_intrinsics(upload: UploadFile | None, text: str | None):
         raise HTTPException(400, str(exc)) from None
 
 
-def _read_grasp(text: str | None):
+def _read_numbers(text: str | None, field: str, what: str):
+    """Read a form field of comma-separated numbers (``what``: "X,Y" or "X,Y,Z")."""
     if not text:
         return None
     try:
-        x, y = (float(v) for v in text.split(","))
+        values = np.array([float(v) for v in text.split(",")])
     except ValueError:
-        raise HTTPException(400, f"grasp: X,Y in pixels expected, got {text[:40]!r}") \
-            from None
-    if not (np.isfinite(x) and np.isfinite(y)):
-        raise HTTPException(400, "grasp: X,Y must be finite")
-    return np.array([x, y])
+        values = np.array([])
+    if len(values) != what.count(",") + 1:
+        raise HTTPException(400, f"{field}: {what} expected, got {text[:40]!r}")
+    if not np.isfinite(values).all():
+        raise HTTPException(400, f"{field}: {what} must be finite")
+    return values
 
 
 def _samples() -> dict:
@@ -300,14 +302,16 @@ def create_app(settings: ViewerSettings | None = None) -> FastAPI:
                                 "hanging or folding)")
         return _prototype_outlines(kind)
 
-    async def run(task: str, image, depth, mask, intrinsics, intrinsics_json, grasp):
+    async def run(task: str, image, depth, mask, intrinsics, intrinsics_json, grasp, up):
         arrays = {"image": await _read_upload(image, "image", settings),
                   "depth": await _read_upload(depth, "depth", settings),
                   "mask": await _read_upload(mask, "mask", settings)}
         if all(v is None for v in arrays.values()):
             raise HTTPException(400, "no input: upload an image, a mask or a depth image")
         K = await _read_intrinsics(intrinsics, intrinsics_json)
-        out = await jobs.run(run_task, task, intrinsics=K, grasp=_read_grasp(grasp),
+        out = await jobs.run(run_task, task, intrinsics=K,
+                             grasp=_read_numbers(grasp, "grasp", "X,Y in pixels"),
+                             up=_read_numbers(up, "up", "X,Y,Z in the camera frame"),
                              **arrays)
         body = {"task": out.task, "result": out.result, "ms": out.ms,
                 "overlay_png": base64.b64encode(encode_png(out.overlay)).decode("ascii")}
@@ -324,12 +328,16 @@ def create_app(settings: ViewerSettings | None = None) -> FastAPI:
                           mask: UploadFile | None = File(None),
                           intrinsics: UploadFile | None = File(None),
                           intrinsics_json: str | None = Form(None),
-                          grasp: str | None = Form(None)) -> dict:
-            return await run(task, image, depth, mask, intrinsics, intrinsics_json, grasp)
+                          grasp: str | None = Form(None),
+                          up: str | None = Form(None)) -> dict:
+            return await run(task, image, depth, mask, intrinsics, intrinsics_json, grasp,
+                             up)
         handler.__name__ = f"{task}_endpoint"
         handler.__doc__ = (f"Run the {task} task. Multipart fields: image, depth (16-bit "
                            "PNG, mm), mask, intrinsics (JSON file) or intrinsics_json, "
-                           "grasp (X,Y). Answer: task, result (as the CLI's --json), ms, "
+                           "grasp (X,Y), up (X,Y,Z: the world's up in the camera "
+                           "frame, for the towel). Answer: task, result (as the CLI's "
+                           "--json), ms, "
                            "overlay_png (base64), depth_png (with depth).")
         return handler
 

@@ -69,7 +69,7 @@ def _base(image, mask):
     return image if image is not None else mask
 
 
-def _classify(image, mask, depth, intrinsics, grasp):
+def _classify(image, mask, depth, intrinsics, grasp, up):
     from garment_perception.draw import draw_classification
     from garment_perception.recognition import classify
 
@@ -78,7 +78,7 @@ def _classify(image, mask, depth, intrinsics, grasp):
     return result.to_dict(), draw_classification(_base(image, garment), result, mask=garment)
 
 
-def _fold(image, mask, depth, intrinsics, grasp):
+def _fold(image, mask, depth, intrinsics, grasp, up):
     from garment_perception.draw import draw_fold
     from garment_perception.folding import FoldParameters, detect_fold
 
@@ -88,7 +88,7 @@ def _fold(image, mask, depth, intrinsics, grasp):
     return detection.to_dict(), draw_fold(_base(image, garment), detection)
 
 
-def _parse(image, mask, depth, intrinsics, grasp):
+def _parse(image, mask, depth, intrinsics, grasp, up):
     from garment_perception.draw import draw_parse
     from garment_perception.grammar import parse
 
@@ -97,7 +97,7 @@ def _parse(image, mask, depth, intrinsics, grasp):
     return result.to_dict(), draw_parse(_base(image, garment), result)
 
 
-def _towel(image, mask, depth, intrinsics, grasp):
+def _towel(image, mask, depth, intrinsics, grasp, up):
     from garment_perception.draw import draw_towel
     from garment_perception.towel import analyse_towel
 
@@ -105,7 +105,7 @@ def _towel(image, mask, depth, intrinsics, grasp):
         raise BadImageError("the towel task needs a depth image (16-bit PNG in mm)")
     if depth.ndim != 2:
         raise BadImageError("a depth image has one channel (16-bit millimetres)")
-    result = analyse_towel(depth, intrinsics, grasp,
+    result = analyse_towel(depth, intrinsics, grasp, up=up,
                            mask=None if mask is None else _garment_mask(None, mask, None))
     return result.to_dict(), draw_towel(depth, result)
 
@@ -119,7 +119,7 @@ def pick_task(image, mask, depth) -> str:
 
 
 def run_task(task: str, *, image=None, mask=None, depth=None, intrinsics=None,
-             grasp=None) -> TaskOutput:
+             grasp=None, up=None) -> TaskOutput:
     """Run one task on decoded arrays.
 
     Parameters
@@ -132,6 +132,8 @@ def run_task(task: str, *, image=None, mask=None, depth=None, intrinsics=None,
     intrinsics : ndarray of shape (3, 3), optional
     grasp : array_like of shape (2,), optional
         For the towel: where it is held.
+    up : array_like of shape (3,), optional
+        For the towel: the world's up direction in the camera frame (a rolled camera).
 
     Returns
     -------
@@ -149,7 +151,7 @@ def run_task(task: str, *, image=None, mask=None, depth=None, intrinsics=None,
     if task not in _RUN:
         raise ValueError(f"unknown task {task!r}: one of {', '.join(TASKS)} or auto")
     t0 = time.perf_counter()
-    result, overlay = _RUN[task](image, mask, depth, intrinsics, grasp)
+    result, overlay = _RUN[task](image, mask, depth, intrinsics, grasp, up)
     ms = {"total": round(1000 * (time.perf_counter() - t0), 2)}
     stages = result.get("ms") if isinstance(result.get("ms"), dict) else None
     if stages:

@@ -65,6 +65,8 @@ async function run() {
   form.append(await fieldFor(state.file), state.file, "upload");
   const grasp = $("grasp").value.trim();
   if (grasp) form.append("grasp", grasp);
+  const up = $("up").value.trim();
+  if (up) form.append("up", up);
   const K = $("intrinsics").value.trim();
   if (K) form.append("intrinsics_json", K);
   $("run").disabled = true;
