@@ -35,6 +35,15 @@ def test_lowest_point_in_3d_from_depth():
     assert tilted.length == pytest.approx(0.0, abs=1e-6)
 
 
+def test_a_wall_close_behind_is_not_the_garment_when_the_gripper_is_known():
+    K = np.array([[500.0, 0, 50], [0, 500, 50], [0, 0, 1]])
+    d = np.full((100, 100), 1150, np.uint16)  # a wall 15 cm behind, filling the view
+    d[20:81, 40:61] = 1000
+    for gripper in ((50, 20), (0.0, -0.06, 1.0)):  # a pixel, or a point in the camera frame
+        lp = find_lowest_point(depth=d, K=K, gripper=gripper)
+        assert lp.pixel[1] == 80 and lp.length == pytest.approx(0.12, abs=0.003)
+
+
 def test_bad_observations_are_refused():
     with pytest.raises(ValueError, match="give a mask"):
         find_lowest_point()

@@ -14,7 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from garment_perception.errors import EmptyMaskError
-from garment_perception.imaging.depth import back_project, depth_band_mask, depth_to_metres
+from garment_perception.imaging.depth import (
+    back_project,
+    depth_band_mask,
+    depth_to_metres,
+    object_depth_range,
+)
 from garment_perception.imaging.masks import select_component
 
 __all__ = ["LowestPoint", "find_lowest_point", "Action", "LowestPointStrategy"]
@@ -62,7 +67,9 @@ def find_lowest_point(*, mask=None, depth=None, K=None, gripper=None, up=None) -
         The garment (wins over the depth band when both are given).
     depth : ndarray of shape (H, W), optional
         Depth image (uint16 mm or float m); the garment is then the nearest depth band
-        unless ``mask`` is given.
+        unless ``mask`` is given (with ``gripper`` known in the image, only as deep as
+        the surface grown from it:
+        :func:`~garment_perception.imaging.depth.object_depth_range`).
     K : array_like of shape (3, 3), optional
         Intrinsics; with ``depth``, the lowest point and length are found in 3D.
     gripper : array_like of shape (2,) or (3,), optional
@@ -98,15 +105,22 @@ def find_lowest_point(*, mask=None, depth=None, K=None, gripper=None, up=None) -
     if mask is None and depth is None:
         raise ValueError("give a mask, a depth image or both")
     z = depth_to_metres(depth) if depth is not None else None
-    garment = (np.asarray(mask, dtype=bool) if mask is not None
-               else depth_band_mask(z, radius=1))
+    grip = None if gripper is None else np.asarray(gripper, dtype=np.float64)
+    if mask is not None:
+        garment = np.asarray(mask, dtype=bool)
+    elif grip is not None and (grip.shape == (2,) or K is not None):
+        # grown from the gripper: a wall close behind the garment is left out
+        seed = grip if grip.shape == (2,) else (np.asarray(K, float) @ grip)[:2] / grip[2]
+        near, far = object_depth_range(z, seed)
+        garment = depth_band_mask(z, near=near, far=far, radius=1)
+    else:
+        garment = depth_band_mask(z, radius=1)
     garment = select_component(garment, blobs="largest")
     if z is not None:
         garment = garment & np.isfinite(z)
         if not garment.any():
             raise EmptyMaskError("no valid depth on the garment")
     ys, xs = np.nonzero(garment)
-    grip = None if gripper is None else np.asarray(gripper, dtype=np.float64)
     if z is not None and K is not None:
         up_dir = np.array([0.0, -1.0, 0.0]) if up is None else np.asarray(up, float)
         up_dir = up_dir / np.linalg.norm(up_dir)
