@@ -106,6 +106,19 @@ def test_a_graph_that_does_not_hang_is_an_error():
         towel_topology(EdgeGraph(g.edges, g.junctions))
 
 
+def test_sides_that_stop_beside_a_hidden_grasp_point_are_still_read():
+    # a gripper hides the corner: both sides stop 22 px from the grasp point, sideways
+    G, N1, L, N2 = [100, 0], [40, 90], [110, 200], [190, 120]
+    sides = [[[80, 10], N1], [N1, L], [L, N2], [N2, [120, 10]]]
+    g = _graph_from_polylines([np.array(q, float) for q in sides], 2.0, G)
+    t = towel_topology(g)
+    assert sorted(t.best.chain_sides.values()) == [SIDE_AT_GRASP, UPPER]
+    sides = [[[70, 22], N1], [N1, L], [L, [160, 120]], [[160, 120], [130, 22]]]
+    far = _graph_from_polylines([np.array(q, float) for q in sides], 2.0, G)
+    with pytest.raises(TowelTopologyError, match="no edge reaches the grasp point"):
+        towel_topology(far)  # 37 px away and not aimed at it: not the grasp point
+
+
 def test_layers_across_a_folding_axis_from_the_grasp_point_lie_on_opposite_halves():
     from garment_perception.towel.topology import (
         TopologyParameters,

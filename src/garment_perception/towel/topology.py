@@ -127,7 +127,8 @@ class TopologyParameters:
     Attributes
     ----------
     grasp_radius : float, default 15
-        Pixels: junctions this close to the grasp point are the grasp point.
+        Pixels: junctions this close to the grasp point are the grasp point (twice as
+        far when no edge reaches it otherwise: the gripper may hide the corner).
     aim : float, default 25
         Degrees: a free upper end pointing this close to the grasp point is extended to
         it (:func:`~garment_perception.towel.layers.attach_to_grasp`).
@@ -593,10 +594,15 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
         raise TowelTopologyError("the edge graph has no grasp pixel")
     from garment_perception.towel.junctions import split_by_direction
 
-    g = split_by_direction(attach_to_grasp(graph, radius=p.grasp_radius, aim=p.aim,
-                                           reach=p.extend_reach))
-    grasp_xy = np.asarray(g.grasp_pixel, dtype=np.float64)
-    grasp = min(g.junctions, key=lambda j: np.hypot(*(j.xy - grasp_xy))).id
+    for radius in (p.grasp_radius, 2 * p.grasp_radius):
+        # twice as far when nothing reaches the grasp point: the gripper may hide the
+        # corner, so that the towel's edges stop or pass beside it
+        g = split_by_direction(attach_to_grasp(graph, radius=radius, aim=p.aim,
+                                               reach=p.extend_reach))
+        grasp_xy = np.asarray(g.grasp_pixel, dtype=np.float64)
+        grasp = min(g.junctions, key=lambda j: np.hypot(*(j.xy - grasp_xy))).id
+        if g.junction(grasp).edges:
+            break
     if not g.junction(grasp).edges:
         raise TowelTopologyError("no edge reaches the grasp point: nothing to read "
                                    "the towel's layers from")
