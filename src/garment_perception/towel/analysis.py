@@ -201,7 +201,10 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
             None if grasp_pixel is None else A[:, :2] @ grasp_pixel + A[:, 2],
             mask=None if mask is None else turned(np.asarray(mask, np.uint8), 0) > 0,
             edge_params=edge_params, params=params, working_width=working_width)
-        return _turned_back(upright, A, R, shape)
+        answer = _turned_back(upright, A, R, shape)
+        spent = time.perf_counter() - t0 - upright.seconds.get("total", 0.0)
+        return replace(answer, seconds={**answer.seconds, "upright_turn": spent,
+                                        "total": time.perf_counter() - t0})
     k = 1 if working_width is None else max(1, shape[1] // int(working_width))
     if k > 1:  # pixel k * (x, y) of the input is pixel (x, y) here
         z = z[::k, ::k]
