@@ -164,3 +164,18 @@ def test_an_edge_the_graph_labels_as_a_fold_is_a_fold_and_not_the_outline():
     assert names[key(L, N2)] == LOWER and names[key(N1, L)] == SIDE_AT_LOWEST
     assert all(not c.outer for c in labelled.chains_at_lowest
                if set(c.edges) & labelled.folds)
+
+
+def test_a_chain_extended_along_a_hidden_stretch_is_named_by_its_visible_part():
+    from garment_perception.bench.towel import _TruthLabels
+
+    fold = TowelEdge(0, np.array([[0.0, 100.0], [0.0, 60.0]]), (0, 1), "fold")
+    truth = EdgeGraph((fold,), (Junction(0, fold.polyline[0], (0,)),
+                                Junction(1, fold.polyline[1], (0,))), np.array([50.0, 0.0]))
+    # found: the fold, then a straight guess up to the grasp point, 1.5 times as long
+    found = TowelEdge(0, np.array([[0.0, 100.0], [0.0, 60.0], [50.0, 0.0]]), (0, 1))
+    graph = EdgeGraph((found,), truth.junctions, truth.grasp_pixel)
+    chain = Chain(0, 1, (0,), 118.0, "left", 0.0, True)
+    labels = _TruthLabels(truth, {}, 5.0)
+    assert labels.chain(graph, chain) == "none"
+    assert labels.chain(graph, chain, matched=True) == FOLD

@@ -170,14 +170,23 @@ class _TruthLabels:
         self.labels = np.array(labels)
         self.tolerance = tolerance
 
-    def chain(self, graph, chain) -> str:
+    def chain(self, graph, chain, *, matched: bool = False) -> str:
         """Return the majority label of a chain's points.
 
-        ``"none"`` if most lie farther than the tolerance from every true edge.
+        ``"none"`` if most lie farther than the tolerance from every true edge. With
+        ``matched``, the majority of the points that lie within it, and ``"none"`` only
+        when fewer than a quarter do: a chain extended to the grasp point along a hidden
+        stretch is then named by its visible part.
         """
         p = sample_polylines([graph.edge(e).polyline for e in chain.edges])
         d, i = self.tree.query(p)
-        lab = np.where(d <= self.tolerance, self.labels[i], "none")
+        near = d <= self.tolerance
+        if matched:
+            if near.mean() < 0.25:
+                return "none"
+            lab = self.labels[i][near]
+        else:
+            lab = np.where(near, self.labels[i], "none")
         values, counts = np.unique(lab, return_counts=True)
         return str(values[np.argmax(counts)])
 
@@ -190,8 +199,10 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
     -------
     dict
         ``topology_correct`` (every outline side at the lowest point named as its true
-        side), ``grasp_chains`` / ``grasp_chains_correct`` (chains at the grasp point
-        named right: upper, side at the grasp point or fold), ``strict_correct`` (both),
+        side), ``topology_correct_matched`` (the same with each chain named by its
+        points on a true edge, :class:`_TruthLabels`), ``grasp_chains`` /
+        ``grasp_chains_correct`` (chains at the grasp point named right: upper, side at
+        the grasp point or fold), ``strict_correct`` (both),
         ``ties``, ``corner_errors_px`` / ``corner_errors_m`` (each true visible neighbour
         corner to the nearest found one), ``grasp_success`` (the first proposal within
         ``reach_m`` of a true neighbouring corner, in 3D), ``proposal_kind``,
@@ -204,6 +215,8 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
     best = topo.best.edge_sides
     outer = [c for c in topo.chains_at_lowest if c.outer]
     at_lowest = [labels.chain(topo.graph, c) == best.get(c.edges[0]) for c in outer]
+    on_edges = [labels.chain(topo.graph, c, matched=True) == best.get(c.edges[0])
+                for c in outer]
     at_grasp = [labels.chain(topo.graph, c) == best.get(c.edges[0])
                 for c in topo.chains_at_grasp]
     K = np.asarray(meta["camera"]["K"], dtype=np.float64)
@@ -225,6 +238,7 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
         hits.append(p3 is not None and min(
             float(np.linalg.norm(p3 - xyz)) for _, xyz, _ in truth_corners) <= reach_m)
     return {"topology_correct": bool(outer) and all(at_lowest),
+            "topology_correct_matched": bool(outer) and all(on_edges),
             "grasp_chains": len(at_grasp), "grasp_chains_correct": int(sum(at_grasp)),
             "strict_correct": bool(outer) and all(at_lowest) and all(at_grasp),
             "ties": topo.ties, "layers": len(topo.layers),
@@ -285,7 +299,9 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     Returns
     -------
     dict
-        ``n``, ``topology_correct`` (count), ``topology_rate``, ``ties``,
+        ``n``, ``topology_correct`` (count), ``topology_rate``,
+        ``topology_correct_matched`` (count, chains named by their points on a true
+        edge), ``ties``,
         ``strict_correct``, ``grasp_chain_rate``, ``corner_error_px`` and
         ``corner_error_cm`` (medians), ``corners_found`` (share of visible true
         neighbour corners within 15 px of a found one), ``grasp_success_rate``,
@@ -334,6 +350,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "with_kinds": with_kinds and from_graph,
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
+        "topology_correct_matched": sum(r["topology_correct_matched"] for r in rows),
         "ties": sum(r["ties"] > 0 for r in rows),
         "strict_correct": sum(r["strict_correct"] for r in rows),
         "grasp_chain_rate": sum(r["grasp_chains_correct"] for r in rows) / chains
