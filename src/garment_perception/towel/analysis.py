@@ -190,18 +190,12 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
     turn = None if up is None else _upright_turn(up, K, shape)
     if turn is not None:  # read the upright image, then answer in this one
         A, R = turn
-        h, w = shape
-
-        def turned(image, fill):
-            return cv2.warpAffine(image, A, (w, h), flags=cv2.INTER_NEAREST,
-                                  borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
-
         upright = analyse_towel(
-            turned(z, float("nan")), K,
+            _warped(z, A, float("nan")), K,
             None if grasp_pixel is None else A[:, :2] @ grasp_pixel + A[:, 2],
-            mask=None if mask is None else turned(np.asarray(mask, np.uint8), 0) > 0,
+            mask=None if mask is None else _warped(np.asarray(mask, np.uint8), A, 0) > 0,
             edge_params=edge_params, params=params, working_width=working_width)
-        answer = _turned_back(upright, A, R, shape)
+        answer = _turned_back(upright, A, R)
         spent = time.perf_counter() - t0 - upright.seconds.get("total", 0.0)
         return replace(answer, seconds={**answer.seconds, "upright_turn": spent,
                                         "total": time.perf_counter() - t0})
@@ -272,23 +266,26 @@ def _upright_turn(up, K, shape: tuple):
     return np.hstack([R2, (centre - R2 @ centre)[:, None]]), R
 
 
-def _turned_back(a: TowelAnalysis, A: np.ndarray, R: np.ndarray, shape: tuple):
+def _warped(image: np.ndarray, A: np.ndarray, fill) -> np.ndarray:
+    """Return ``image`` moved by the 2 x 3 affine ``A`` (nearest pixel, same size)."""
+    h, w = image.shape[:2]
+    return cv2.warpAffine(image, A, (w, h), flags=cv2.INTER_NEAREST,
+                          borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
+
+
+def _turned_back(a: TowelAnalysis, A: np.ndarray, R: np.ndarray):
     """Give an analysis of the upright image (:func:`_upright_turn`) in the input's."""
     back = cv2.invertAffineTransform(A)
-    h, w = shape
-
-    def turned(image, fill):
-        return cv2.warpAffine(image, back, (w, h), flags=cv2.INTER_NEAREST,
-                              borderMode=cv2.BORDER_CONSTANT, borderValue=fill)
 
     def pixel(xy):
         return back[:, :2] @ xy + back[:, 2]
 
     t, d = a.topology, a.detection
-    mask = turned(d.mask.astype(np.uint8), 0) > 0
+    mask = _warped(d.mask.astype(np.uint8), back, 0) > 0
     detection = replace(d, graph=d.graph.transformed(back), mask=mask,
-                        edge_pixels=turned(d.edge_pixels.astype(np.uint8), 0) > 0,
-                        categories=turned(d.categories.astype(np.int16), -1).astype(np.int8))
+                        edge_pixels=_warped(d.edge_pixels.astype(np.uint8), back, 0) > 0,
+                        categories=_warped(d.categories.astype(np.int16), back, -1)
+                        .astype(np.int8))
     warnings = tuple(x for x in a.warnings if not x.startswith("the towel is cut by"))
     return replace(a, topology=replace(t, graph=t.graph.transformed(back)),
                    detection=detection,
