@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import cv2
@@ -470,9 +471,21 @@ def draw_towel(depth, analysis, *, panel: int = 260):
         x, y = np.round(analysis.proposals[0].pixel).astype(int)
         cv2.drawMarker(middle, (int(x), int(y)), (255, 255, 0), cv2.MARKER_CROSS,
                        14 * width, 2 * width)
-    side_panel = np.full((h, panel, 3), 250, np.uint8)
-    # the unfolded towel: G top left, L bottom right; the lower side's half below
+    lines = [f"layers: {len(topo.layers)}", f"configurations: {len(topo.configurations)}",
+             f"ties: {topo.ties} (arrangements: {topo.arrangement_ties})",
+             f"lower side on the image {topo.best.lower_on}", ""]
+    for i, p in enumerate(analysis.proposals[:3]):
+        lines.append(f"{i + 1}. {p.kind} at ({p.pixel[0]:.0f}, {p.pixel[1]:.0f})")
+        if i == 0:  # the first proposal's motion in full, the panel's width a line
+            lines += ["   " + t for t in textwrap.wrap(p.action, 38)]
+    lines += [w[:40] for w in analysis.warnings]
+    # the unfolded towel: G top left, L bottom right; the lower side's half below; then
+    # the text, the images padded below when it runs longer than they are tall
     m, s = 30, panel - 60
+    text_top = int(m + 0.7 * s) + 50
+    rows = max(h, text_top + 16 * len(lines))
+    left, middle = (np.pad(a, ((0, rows - h), (0, 0), (0, 0))) for a in (left, middle))
+    side_panel = np.full((rows, panel, 3), 250, np.uint8)
     G, N1, L, N2 = (np.array(p, float) for p in
                     ([m, m], [m + s, m], [m + s, m + 0.7 * s], [m, m + 0.7 * s]))
     if topo.arrangements:
@@ -492,14 +505,11 @@ def draw_towel(depth, analysis, *, panel: int = 260):
             (label == "N1" and "side_at_lowest" in target)
         cv2.circle(side_panel, tuple(p.astype(int)), 7 if hit else 4,
                    (200, 0, 0) if hit else (60, 60, 60), -1, cv2.LINE_AA)
-        cv2.putText(side_panel, label, (int(p[0]) - 12, int(p[1]) + (-10 if p[1] < 60 else 22)),
+        (tw, _), _ = cv2.getTextSize(label, cv2.FONT_HERSHEY_SIMPLEX, 0.4, 1)
+        x = int(p[0]) - 12 if p[0] < panel / 2 else int(p[0]) + 12 - tw  # inside the panel
+        cv2.putText(side_panel, label, (x, int(p[1]) + (-10 if p[1] < 60 else 22)),
                     cv2.FONT_HERSHEY_SIMPLEX, 0.4, (30, 30, 30), 1, cv2.LINE_AA)
-    lines = [f"layers: {len(topo.layers)}", f"configurations: {len(topo.configurations)}",
-             f"ties: {topo.ties} (arrangements: {topo.arrangement_ties})",
-             f"lower side on the image {topo.best.lower_on}", ""]
-    lines += [f"{i + 1}. {p.kind}: {p.action}"[:40] for i, p in enumerate(analysis.proposals[:3])]
-    lines += [w[:40] for w in analysis.warnings]
     for i, text in enumerate(lines):
-        cv2.putText(side_panel, text, (8, int(m + 0.7 * s) + 50 + 16 * i),
+        cv2.putText(side_panel, text, (8, text_top + 16 * i),
                     cv2.FONT_HERSHEY_SIMPLEX, 0.38, (30, 30, 30), 1, cv2.LINE_AA)
     return np.hstack([left, middle, side_panel])

@@ -143,6 +143,16 @@ def test_cli_towel_prints_json_and_writes_the_picture(tmp_path):
     assert r.exit_code == 0 and "grasp: corner at" in r.output
 
 
+def test_the_picture_grows_below_a_short_image_to_hold_its_text():
+    from garment_perception.draw import draw_towel
+
+    corners = np.array([[160, 10], [60, 60], [180, 115], [280, 70]], np.int32)
+    depth = _flat_towel(corners, shape=(120, 320))
+    picture = draw_towel(depth, analyse_towel(depth, K, (160, 10)))
+    assert picture.shape[0] > 120 and picture.shape[1] > 2 * 320
+    assert not picture[120:, :640].any()  # the depth panels padded with black
+
+
 @pytest.mark.parametrize("degrees", [30, -45])
 def test_a_rolled_camera_is_read_upright_when_up_is_given(degrees):
     a = np.radians(degrees)
