@@ -13,11 +13,9 @@ import sys
 
 import numpy as np
 
-from garment_perception.bench.towel import corner_held_towels, score_towel
-from garment_perception.errors import GarmentPerceptionError
+from garment_perception.bench.towel import corner_held_towels, score_scene
 from garment_perception.imaging.depth import depth_to_metres
 from garment_perception.sim.render import depth_to_millimetres, render
-from garment_perception.towel import analyse_towel
 
 
 def rolled_scene(gt, meta, truth, degrees: float):
@@ -39,22 +37,16 @@ def rolled_scene(gt, meta, truth, degrees: float):
 
 def main(folder: str, rolls=(0.0, 10.0, 30.0)) -> None:
     """Print, per roll and setting, the sides at L right and the first grasp within 5 cm."""
-    counts = {(r, given): [0, 0] for r in rolls for given in (False, True)}
+    counts = {(r, given): np.zeros(2, int) for r in rolls for given in (False, True)}
     n = 0
     for sample, meta, truth, gt in corner_held_towels(folder):
         n += 1
         for roll in rolls:
             depth, graph, turned, up = rolled_scene(gt, meta, truth, roll * (-1) ** n)
             for given in (False, True):
-                try:
-                    a = analyse_towel(depth, gt["K"], graph.grasp_pixel,
-                                      up=up if given else None)
-                except GarmentPerceptionError as exc:  # a miss, and said
-                    print(f"{sample.name}, roll {roll}, up given {given}: {exc}")
-                    continue
-                row = score_towel(a, graph, turned, depth)
-                counts[roll, given][0] += row["topology_correct"]
-                counts[roll, given][1] += row["grasp_success"]
+                hits = score_scene(depth, graph, turned, depth, up=up if given else None,
+                                   label=f"{sample.name}, roll {roll}, up given {given}")
+                counts[roll, given] += hits
     for (roll, given), (topo, grasp) in counts.items():
         print(f"roll {roll:g} deg, up {'given' if given else 'not given'}: sides at L "
               f"right {topo}/{n}, first grasp within 5 cm {grasp}/{n} "

@@ -20,12 +20,11 @@ import sys
 
 import numpy as np
 
-from garment_perception.bench.towel import corner_held_towels, score_towel
+from garment_perception.bench.towel import corner_held_towels, score_scene
 from garment_perception.errors import GarmentPerceptionError
 from garment_perception.imaging.depth import depth_band_mask, depth_to_metres
 from garment_perception.sim.camera import structured_light_noise
 from garment_perception.sim.render import depth_to_millimetres, render
-from garment_perception.towel import analyse_towel
 
 # a unit cube's 8 corners and 12 triangles
 _CUBE = np.array([[x, y, z] for x in (-.5, .5) for y in (-.5, .5) for z in (0, 1)])
@@ -70,7 +69,7 @@ def scene_depth(gt, meta, scene, n: int) -> np.ndarray:
 def main(folder: str, noisy: bool = False) -> None:
     """Print, per scene and mask, the sides at L right and the first grasp within 5 cm."""
     masks = ("default", "whole depth band")
-    counts = {(scene, how): [0, 0] for scene in SCENES for how in masks}
+    counts = {(scene, how): np.zeros(2, int) for scene in SCENES for how in masks}
     n = 0
     for sample, meta, truth, gt in corner_held_towels(folder):
         n += 1
@@ -82,15 +81,14 @@ def main(folder: str, noisy: bool = False) -> None:
                                                rng=np.random.default_rng(n))
             depth = depth_to_metres(depth_to_millimetres(depth))
             for how in masks:
+                label = f"{sample.name}, {name}, {how}"
                 try:
                     mask = depth_band_mask(depth) if how == "whole depth band" else None
-                    a = analyse_towel(depth, gt["K"], truth.grasp_pixel, mask=mask)
                 except GarmentPerceptionError as exc:  # a miss, and said
-                    print(f"{sample.name}, {name}, {how}: {exc}")
+                    print(f"{label}: {exc}")
                     continue
-                row = score_towel(a, truth, meta, exact)
-                counts[name, how][0] += row["topology_correct"]
-                counts[name, how][1] += row["grasp_success"]
+                hits = score_scene(depth, truth, meta, exact, mask=mask, label=label)
+                counts[name, how] += hits
     for (name, how), (topo, grasp) in counts.items():
         print(f"{name}, mask {how}: sides at L right {topo}/{n}, first grasp within "
               f"5 cm {grasp}/{n} ({100 * grasp / n:.1f} %)")

@@ -31,7 +31,8 @@ from garment_perception.towel.topology import (
 )
 
 __all__ = ["sample_polylines", "edge_agreement", "run_edge_benchmark", "side_names",
-           "neighbour_corners", "score_towel", "run_towel_benchmark", "without_kinds"]
+           "neighbour_corners", "score_towel", "run_towel_benchmark", "without_kinds",
+           "corner_held_towels", "score_scene"]
 
 
 def sample_polylines(polylines, step: float = 2.0) -> np.ndarray:
@@ -262,6 +263,26 @@ def corner_held_towels(folder):
             continue
         yield (sample, meta, read_edge_graph(sample / "edge_graph.json"),
                np.load(sample / "gt.npz"))
+
+
+def score_scene(depth_m, truth: EdgeGraph, meta: dict, exact_m, *, label: str,
+                **analyse) -> tuple[bool, bool]:
+    """Analyse a scene rendered again: (sides at L right, first grasp within 5 cm).
+
+    For the benchmark scripts: ``analyse_towel(depth_m, meta's K, truth's grasp pixel,
+    **analyse)`` scored by :func:`score_towel` against ``truth`` with the exact depth
+    ``exact_m``. An analysis that stops with a library error is a miss, printed after
+    ``label``.
+    """
+    from garment_perception.towel.analysis import analyse_towel
+
+    try:
+        a = analyse_towel(depth_m, meta["camera"]["K"], truth.grasp_pixel, **analyse)
+    except GarmentPerceptionError as exc:
+        print(f"{label}: {exc}")
+        return False, False
+    row = score_towel(a, truth, meta, exact_m)
+    return row["topology_correct"], row["grasp_success"]
 
 
 def without_kinds(graph: EdgeGraph) -> EdgeGraph:
