@@ -123,6 +123,13 @@ def test_the_object_s_depths_leave_out_a_wall_close_behind(gap_m):
     assert not m[:, :30].any() and not m[:10].any()
 
 
+def test_an_object_thinner_than_the_median_still_has_its_depths():
+    d = np.zeros((40, 40), np.uint16)
+    d[20:23, 20:23] = 1000  # 3 x 3 pixels: a 5 x 5 median sees only background
+    near, far = object_depth_range(d, (21, 20))
+    assert near < 1.0 < far < 1.2
+
+
 def test_the_object_s_depths_need_valid_pixels():
     with pytest.raises(InvalidDepthError, match="no valid pixel"):
         object_depth_range(np.zeros((20, 20), np.uint16), (5, 5))

@@ -103,6 +103,65 @@ def test_depth_full_of_holes_gives_an_answer_or_a_library_error():
             assert a.topology.configurations
 
 
+@pytest.mark.parametrize("side", [3, 5, 8])
+def test_a_speck_too_small_for_edges_is_a_library_error(side):
+    depth = np.zeros((240, 320), np.uint16)
+    depth[100:100 + side, 100:100 + side] = 1000
+    with pytest.raises(GarmentPerceptionError) as caught:
+        analyse_towel(depth, K, (101, 100))
+    assert "no valid pixel" not in str(caught.value)  # the image has valid pixels
+    if side >= 5:  # one that survives the mask's clean-up shows no edge to read
+        assert "no edges" in str(caught.value)
+
+
+def test_speckle_everywhere_is_a_library_error():
+    depth = np.random.default_rng(1).uniform(500, 3000, (240, 320)).astype(np.uint16)
+    for grasp in (None, (160, 20)):
+        with pytest.raises(GarmentPerceptionError):
+            analyse_towel(depth, K, grasp)
+
+
+def _corrupted(depth, kind, rng):
+    """The simulated towel's depth damaged in one of eight ways a camera or a caller can."""
+    d = depth.astype(np.float32) / 1000
+    if kind == 0:  # holes, up to all of it
+        d[rng.random(d.shape) < rng.random()] = np.nan
+    elif kind == 1:  # cut to any size
+        d = d[: rng.integers(1, d.shape[0]), : rng.integers(1, d.shape[1])]
+    elif kind == 2:  # flying pixels over half of it
+        d = np.where(rng.random(d.shape) < 0.5, d, rng.uniform(0.3, 3, d.shape))
+    elif kind == 3:  # a flat wall
+        d = np.full(d.shape, 1.0, np.float32)
+    elif kind == 4:  # upside down
+        d = d[::-1].copy()
+    elif kind == 5:  # a band of no return from the left
+        d[:, : rng.integers(0, d.shape[1])] = np.nan
+    elif kind == 6:  # millimetres with dropped pixels
+        d = np.nan_to_num(d * 1000).astype(np.uint16)
+        d[rng.random(d.shape) < 0.3] = 0
+    else:  # one valid pixel in a small image
+        d = np.zeros((rng.integers(1, 50), rng.integers(1, 50)), np.float32)
+        d[rng.integers(0, d.shape[0]), rng.integers(0, d.shape[1])] = 1.0
+    return d.astype(np.float32) if d.dtype != np.uint16 else d
+
+
+def test_a_damaged_depth_image_gives_an_answer_or_a_library_error_never_a_crash():
+    from garment_perception.imaging import read_image
+
+    depth = read_image(FIXTURES / "towel-corner-0000" / "depth_mm.png")
+    rng = np.random.default_rng(0)
+    for i in range(64):
+        d = _corrupted(depth, i % 8, rng)
+        grasp = None if i % 3 == 0 else (rng.uniform(0, d.shape[1]), rng.uniform(0, d.shape[0]))
+        up = rng.normal(size=3) if i % 4 == 0 else None
+        try:
+            a = analyse_towel(d, K if i % 2 else None, grasp, up=up)
+        except GarmentPerceptionError as exc:
+            assert str(exc)
+        else:
+            assert a.proposals
+
+
 def test_a_graph_without_layers_is_read_from_its_chains_and_says_so():
     G = [100, 0]
     g = _graph_from_polylines([np.array(s, float) for s in

@@ -186,6 +186,8 @@ def object_depth_range(depth, seed, *, step: float = 0.02, gap: float = 0.08,
     window = surface[y0:y + reach + 1, x0:x + reach + 1]
     if window.size and window.min() < 1e3:
         smooth = np.maximum(window, cv2.medianBlur(np.ascontiguousarray(window), 5))
+        if smooth.min() >= 1e3:  # an object too thin for the median: the nearest pixel
+            smooth = window
         dy, dx = np.unravel_index(np.argmin(smooth), window.shape)
         start = (x0 + int(dx), y0 + int(dy))
     else:

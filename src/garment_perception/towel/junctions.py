@@ -27,6 +27,8 @@ def _first_t_junction(edges: list, cats: list, join_distance: float):
     Every end against every segment at once: O(E S) in NumPy per call.
     Returns ``(edge index, segment index, point on it)`` or None.
     """
+    if not edges:
+        return None
     ends = np.array([e[k] for e in edges for k in (0, -1)])
     end_cat = np.repeat(np.arange(len(edges)), 2)
     seg_a = np.vstack([e[:-1] for e in edges])

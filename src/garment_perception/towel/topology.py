@@ -592,6 +592,9 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     p = params or TopologyParameters()
     if graph.grasp_pixel is None:
         raise TowelTopologyError("the edge graph has no grasp pixel")
+    if not graph.edges:
+        raise TowelTopologyError("the edge graph has no edges: no edge of the towel was "
+                                 "found to read its layers from")
     from garment_perception.towel.junctions import split_by_direction
 
     for radius in (p.grasp_radius, 2 * p.grasp_radius):
