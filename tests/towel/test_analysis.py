@@ -249,6 +249,8 @@ def test_cli_towel_bad_input_is_one_line(tmp_path):
     cv2.imwrite(str(depth), _flat_towel())
     assert "--grasp takes X,Y" in one_line_error(
         runner.invoke(app, ["towel", str(depth), "--grasp", "12"]))
+    assert "--up takes X,Y,Z" in one_line_error(
+        runner.invoke(app, ["towel", str(depth), "--up", "0,-1"]))
     cv2.imwrite(str(depth), np.zeros((50, 50), np.uint16))
     assert "no valid pixel" in one_line_error(runner.invoke(app, ["towel", str(depth)]))
     (tmp_path / "g.json").write_text("{}")

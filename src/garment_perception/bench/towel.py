@@ -229,13 +229,13 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
             continue
         near = min(found, key=lambda c: np.hypot(*(c.pixel - pixel)))
         err_px.append(float(np.hypot(*(near.pixel - pixel))))
-        p3 = _point_of(near.pixel, depth_m, K)
+        p3 = _point(near.pixel, depth_m, K, None)
         if p3 is not None:
             err_m.append(float(np.linalg.norm(p3 - xyz)))
     hits = []
     for proposal in analysis.proposals:
         p3 = proposal.point if proposal.point is not None \
-            else _point_of(proposal.pixel, depth_m, K)
+            else _point(proposal.pixel, depth_m, K, None)
         hits.append(p3 is not None and min(
             float(np.linalg.norm(p3 - xyz)) for _, xyz, _ in truth_corners) <= reach_m)
     return {"topology_correct": bool(outer) and all(at_lowest),
@@ -289,10 +289,6 @@ def without_kinds(graph: EdgeGraph) -> EdgeGraph:
     """Return the graph with its hem and fold labels (and true sides) removed."""
     edges = tuple(replace(e, kind=None, side=None) for e in graph.edges)
     return EdgeGraph(edges, graph.junctions, graph.grasp_pixel, graph.image_size)
-
-
-def _point_of(pixel, depth_m, K):
-    return _point(pixel, depth_m, K, None)
 
 
 def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False,

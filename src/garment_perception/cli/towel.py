@@ -12,23 +12,17 @@ from garment_perception.cli.main import _one_line_errors, _write_json, app, benc
 from garment_perception.errors import BadImageError
 
 
-def _grasp(text: str | None):
+def _numbers(text: str | None, option: str, what: str):
+    """Read an option's comma-separated numbers; ``what`` ("X,Y in pixels") says how many."""
     if text is None:
         return None
     try:
-        x, y = (float(v) for v in text.split(","))
+        values = np.array([float(v) for v in text.split(",")], dtype=np.float64)
     except ValueError:
-        raise BadImageError(f"--grasp takes X,Y in pixels, got {text!r}") from None
-    return np.array([x, y])
-
-
-def _up(text: str | None):
-    if text is None:
-        return None
-    try:
-        return np.array([float(v) for v in text.split(",")], dtype=np.float64)
-    except ValueError:
-        raise BadImageError(f"--up takes X,Y,Z in the camera frame, got {text!r}") from None
+        values = np.array([])
+    if len(values) != what.split()[0].count(",") + 1:
+        raise BadImageError(f"{option} takes {what}, got {text!r}")
+    return values
 
 
 def _mask(image: np.ndarray) -> np.ndarray:
@@ -73,12 +67,13 @@ def towel_command(
         if grasp is not None:
             from dataclasses import replace
 
-            graph = replace(graph, grasp_pixel=_grasp(grasp))
+            graph = replace(graph, grasp_pixel=_numbers(grasp, "--grasp", "X,Y in pixels"))
         image, result = None, analyse_edge_graph(graph, K=K)
     else:
         image = np.load(depth) if depth.suffix == ".npy" else read_image(depth)
         towel = None if mask is None else _mask(read_image(mask))
-        result = analyse_towel(image, K, _grasp(grasp), mask=towel, up=_up(up))
+        result = analyse_towel(image, K, _numbers(grasp, "--grasp", "X,Y in pixels"),
+                               mask=towel, up=_numbers(up, "--up", "X,Y,Z in the camera frame"))
     if json_out:
         print(json.dumps(result.to_dict(), indent=2))
     else:

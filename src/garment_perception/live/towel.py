@@ -79,8 +79,8 @@ class TowelLoop:
 
         f = np.asarray(frame)
         if result.analysis is not None:
-            w = f.shape[1]
-            canvas = np.ascontiguousarray(draw_towel(f, result.analysis)[:, w:2 * w])
+            h, w = f.shape[:2]  # the picture may run longer below, for its text
+            canvas = np.ascontiguousarray(draw_towel(f, result.analysis)[:h, w:2 * w])
         else:
             canvas = colourise_depth(f) if f.ndim == 2 else f[:, :, :3].copy()
         text = (f"grasp: {result.label}" if result.label else result.message)

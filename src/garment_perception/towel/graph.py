@@ -213,12 +213,10 @@ class EdgeGraph:
         ([20.0, 10.0], [20.0, 10.0])
         """
         f = float(factor)
-        edges = tuple(replace(e, polyline=e.polyline * f) for e in self.edges)
-        junctions = tuple(replace(j, xy=j.xy * f) for j in self.junctions)
+        g = self.transformed([[f, 0.0, 0.0], [0.0, f, 0.0]])
         size = None if self.image_size is None else \
             (round(self.image_size[0] * f), round(self.image_size[1] * f))
-        return EdgeGraph(edges, junctions,
-                         None if self.grasp_pixel is None else self.grasp_pixel * f, size)
+        return EdgeGraph(g.edges, g.junctions, g.grasp_pixel, size)
 
     def transformed(self, affine) -> EdgeGraph:
         """Return the same graph with every pixel coordinate mapped by a 2 x 3 affine.

@@ -428,12 +428,12 @@ def length_indicator(lengths: np.ndarray, names: np.ndarray) -> np.ndarray:
 
 def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
             grasp_xy: np.ndarray, reach: float, corner_angle: float,
-            known_folds: frozenset = frozenset()) -> tuple:
+            labelled_folds: frozenset = frozenset()) -> tuple:
     """Return the chains leaving junction ``start`` (G or L).
 
     ``diagonal`` is the unit vector from G to L. Outermost = the smallest and largest
     signed angle to the diagonal's direction away from ``start``, of the chains without
-    an edge in ``known_folds`` (a fold is not the towel's outline). At G a chain's side is
+    an edge in ``labelled_folds`` (a fold is not the towel's outline). At G a chain's side is
     that of its far end seen along G -> L. At L a chain is read as the towel side it
     starts: its side and angle are those of its first stretch, its length that of the
     side walked from L until it turns (:func:`walk_side`), which runs on through the
@@ -465,7 +465,7 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
         found.append((signed, end, tuple(edges), length, _LEFT if cross > 0 else _RIGHT,
                       angle))
     found.sort()
-    hems = [i for i, f in enumerate(found) if not set(f[2]) & known_folds]
+    hems = [i for i, f in enumerate(found) if not set(f[2]) & labelled_folds]
     outer = {hems[0], hems[-1]} if hems else set()
     return tuple(Chain(start, end, edges, length, side, angle, i in outer)
                  for i, (signed, end, edges, length, side, angle) in enumerate(found))
