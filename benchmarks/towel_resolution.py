@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from garment_perception.bench.towel import corner_held_towels, neighbour_corners
+from garment_perception.errors import GarmentPerceptionError
 from garment_perception.imaging.depth import depth_to_metres
 from garment_perception.sim.render import depth_to_millimetres, render
 from garment_perception.towel import analyse_towel
@@ -35,8 +36,13 @@ def main(folder: str, scale: int = 2) -> None:
         n += 1
         for name, width in settings.items():
             t = time.perf_counter()
-            a = analyse_towel(depth, K, grasp, working_width=width)
-            times[name].append(time.perf_counter() - t)
+            try:
+                a = analyse_towel(depth, K, grasp, working_width=width)
+            except GarmentPerceptionError as exc:  # a miss
+                print(f"{name}: {exc}")
+                continue
+            finally:
+                times[name].append(time.perf_counter() - t)
             point = a.proposals[0].point
             hits[name] += point is not None and min(
                 np.linalg.norm(point - c) for c in corners) <= 0.05

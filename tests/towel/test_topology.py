@@ -179,3 +179,21 @@ def test_a_chain_extended_along_a_hidden_stretch_is_named_by_its_visible_part():
     labels = _TruthLabels(truth, {}, 5.0)
     assert labels.chain(graph, chain) == "none"
     assert labels.chain(graph, chain, matched=True) == FOLD
+
+
+def test_a_side_that_goes_behind_a_fold_far_below_the_grasp_point_is_not_extended():
+    from garment_perception.towel.topology import TopologyParameters
+
+    # the side at L runs up from L and stops 150 px below G, pointing at it: the rest
+    # of it is hidden behind a fold, not behind the gripper
+    G, L, N2 = [100, 0], [110, 300], [40, 60]
+    sides = [[G, N2], [N2, L], [L, [135, 220], [120, 150]]]
+    g = _graph_from_polylines([np.array(s, float) for s in sides], 2.0, G)
+    t = towel_topology(g)
+    right = next(c for c in t.chains_at_lowest if c.side == "right")
+    assert right.end != t.grasp and t.best.edge_sides[right.edges[0]] in (LOWER,
+                                                                          SIDE_AT_LOWEST)
+    # with any reach, it is extended to G: a side from L to G, which can only be a fold
+    anyway = towel_topology(g, params=TopologyParameters(extend_reach=None))
+    right = next(c for c in anyway.chains_at_lowest if c.side == "right")
+    assert right.end == anyway.grasp

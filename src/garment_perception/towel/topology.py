@@ -132,8 +132,15 @@ class TopologyParameters:
     aim : float, default 25
         Degrees: a free upper end pointing this close to the grasp point is extended to
         it (:func:`~garment_perception.towel.layers.attach_to_grasp`).
-    extend_reach : float or None, default None
-        Pixels: only free ends this close are extended (None: any).
+    extend_reach : float or None, default 60
+        Pixels: only free ends this close to the grasp point are extended (None: any;
+        any, too, when no edge would reach the grasp point otherwise).
+        An edge that ends farther down has most likely gone behind a fold, not behind
+        the gripper: extended, it can make one side run from the lowest point to the
+        grasp point, and the long guessed chains it adds at G tie with each other.
+        Chosen on the development towels (from the graph: sides at L 35 of 46 for any
+        reach from 50 to 150 px, 34 without a limit; from noisy depth 28 against 24,
+        with no ties against 15).
     corner_angle : float, default 35
         Degrees: two edges meeting at a smaller turn are one side, not a corner.
     layer_corners : {4, 5, 6}, default 5
@@ -157,7 +164,7 @@ class TopologyParameters:
 
     grasp_radius: float = 15.0
     aim: float = 25.0
-    extend_reach: float | None = None
+    extend_reach: float | None = 60.0
     corner_angle: float = 35.0
     layer_corners: int = 5
     reach: float = 30.0
@@ -597,11 +604,13 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
                                  "found to read its layers from")
     from garment_perception.towel.junctions import split_by_direction
 
-    for radius in (p.grasp_radius, 2 * p.grasp_radius):
-        # twice as far when nothing reaches the grasp point: the gripper may hide the
-        # corner, so that the towel's edges stop or pass beside it
+    for radius, reach in ((p.grasp_radius, p.extend_reach),
+                          (2 * p.grasp_radius, p.extend_reach), (2 * p.grasp_radius, None)):
+        # twice as far, then edges aimed at it from any distance, when nothing reaches
+        # the grasp point: the gripper may hide the corner, so that the towel's edges
+        # stop or pass beside it
         g = split_by_direction(attach_to_grasp(graph, radius=radius, aim=p.aim,
-                                               reach=p.extend_reach))
+                                               reach=reach))
         grasp_xy = np.asarray(g.grasp_pixel, dtype=np.float64)
         grasp = min(g.junctions, key=lambda j: np.hypot(*(j.xy - grasp_xy))).id
         if g.junction(grasp).edges:
