@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import cKDTree
 
-from garment_perception.errors import GarmentPerceptionError
+from garment_perception.errors import DatasetError, GarmentPerceptionError
 from garment_perception.imaging import read_image
 from garment_perception.towel.edges import EdgeParameters, detect_towel_edges
 from garment_perception.towel.graph import EdgeGraph, read_edge_graph
@@ -192,9 +192,18 @@ class _TruthLabels:
         return str(values[np.argmax(counts)])
 
 
-def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
-                reach_m: float = 0.05) -> dict:
-    """Score one analysis against the simulator's truth.
+def score_topology(topology, truth, names: dict, *, tolerance: float = 5.0) -> dict:
+    """Score the names a topology gives the chains at L and G against the truth.
+
+    Parameters
+    ----------
+    topology : TowelTopology
+    truth : EdgeGraph
+        The true edges, hems with their ``side``.
+    names : dict
+        True side name of each of the truth's sides (:func:`side_names`).
+    tolerance : float
+        Pixels: a found chain's point takes the name of the true edge this close.
 
     Returns
     -------
@@ -203,23 +212,38 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
         side), ``topology_correct_matched`` (the same with each chain named by its
         points on a true edge, :class:`_TruthLabels`), ``grasp_chains`` /
         ``grasp_chains_correct`` (chains at the grasp point named right: upper, side at
-        the grasp point or fold), ``strict_correct`` (both),
-        ``ties``, ``corner_errors_px`` / ``corner_errors_m`` (each true visible neighbour
-        corner to the nearest found one), ``grasp_success`` (the first proposal within
-        ``reach_m`` of a true neighbouring corner, in 3D), ``proposal_kind``,
-        ``grasp_any`` (some proposal within ``reach_m``: what a perfect ranking of the
-        proposals would reach) and ``neighbour_visible`` (a neighbouring corner in view).
+        the grasp point or fold), ``strict_correct`` (both), ``ties`` and ``layers``.
     """
-    names = side_names(meta)
     labels = _TruthLabels(truth, names, tolerance)
-    topo = analysis.topology
-    best = topo.best.edge_sides
-    outer = [c for c in topo.chains_at_lowest if c.outer]
-    at_lowest = [labels.chain(topo.graph, c) == best.get(c.edges[0]) for c in outer]
-    on_edges = [labels.chain(topo.graph, c, matched=True) == best.get(c.edges[0])
+    best = topology.best.edge_sides
+    outer = [c for c in topology.chains_at_lowest if c.outer]
+    at_lowest = [labels.chain(topology.graph, c) == best.get(c.edges[0]) for c in outer]
+    on_edges = [labels.chain(topology.graph, c, matched=True) == best.get(c.edges[0])
                 for c in outer]
-    at_grasp = [labels.chain(topo.graph, c) == best.get(c.edges[0])
-                for c in topo.chains_at_grasp]
+    at_grasp = [labels.chain(topology.graph, c) == best.get(c.edges[0])
+                for c in topology.chains_at_grasp]
+    return {"topology_correct": bool(outer) and all(at_lowest),
+            "topology_correct_matched": bool(outer) and all(on_edges),
+            "grasp_chains": len(at_grasp), "grasp_chains_correct": int(sum(at_grasp)),
+            "strict_correct": bool(outer) and all(at_lowest) and all(at_grasp),
+            "ties": topology.ties, "layers": len(topology.layers)}
+
+
+def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
+                reach_m: float = 0.05) -> dict:
+    """Score one analysis against the simulator's truth.
+
+    Returns
+    -------
+    dict
+        Those of :func:`score_topology`, and ``corner_errors_px`` /
+        ``corner_errors_m`` (each true visible neighbour corner to the nearest found
+        one), ``grasp_success`` (the first proposal within ``reach_m`` of a true
+        neighbouring corner, in 3D), ``proposal_kind``, ``grasp_any`` (some proposal
+        within ``reach_m``: what a perfect ranking of the proposals would reach) and
+        ``neighbour_visible`` (a neighbouring corner in view).
+    """
+    row = score_topology(analysis.topology, truth, side_names(meta), tolerance=tolerance)
     K = np.asarray(meta["camera"]["K"], dtype=np.float64)
     truth_corners = neighbour_corners(meta)
     found = [c for c in analysis.corners if c.name not in ("grasp", "lowest")]
@@ -238,12 +262,7 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
             else _point(proposal.pixel, depth_m, K, None)
         hits.append(p3 is not None and min(
             float(np.linalg.norm(p3 - xyz)) for _, xyz, _ in truth_corners) <= reach_m)
-    return {"topology_correct": bool(outer) and all(at_lowest),
-            "topology_correct_matched": bool(outer) and all(on_edges),
-            "grasp_chains": len(at_grasp), "grasp_chains_correct": int(sum(at_grasp)),
-            "strict_correct": bool(outer) and all(at_lowest) and all(at_grasp),
-            "ties": topo.ties, "layers": len(topo.layers),
-            "corner_errors_px": err_px, "corner_errors_m": err_m,
+    return {**row, "corner_errors_px": err_px, "corner_errors_m": err_m,
             "grasp_success": bool(hits and hits[0]),
             "proposal_kind": analysis.proposals[0].kind if analysis.proposals else None,
             "grasp_any": any(hits),
@@ -291,6 +310,11 @@ def without_kinds(graph: EdgeGraph) -> EdgeGraph:
     return EdgeGraph(edges, graph.junctions, graph.grasp_pixel, graph.image_size)
 
 
+def _share(rows: list, key: str) -> float | None:
+    """Return the share of rows where ``key`` is true (None without rows)."""
+    return sum(r[key] for r in rows) / len(rows) if rows else None
+
+
 def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False,
                         with_kinds: bool = False, tolerance: float = 5.0,
                         params=None) -> dict:
@@ -299,7 +323,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     Parameters
     ----------
     folder : str or path-like
-        ``garment simulate dataset --kind towel`` output.
+        ``garment simulate dataset --kind towel`` output, or ``--kind towel-layered``
+        (edge graphs alone: only with ``from_graph``, and with no grasp scores).
     from_graph : bool
         Start from the simulator's edge graph (the report's protocol: edges and
         junctions given) instead of the depth image.
@@ -323,15 +348,21 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         ``corner_error_cm`` (medians), ``corners_found`` (share of visible true
         neighbour corners within 15 px of a found one), ``grasp_success_rate``,
         ``grasp_success_by_kind``, ``grasp_any_rate`` (some proposal within 5 cm),
-        ``neighbour_visible_rate`` (a neighbouring corner in view),
+        ``neighbour_visible_rate`` (a neighbouring corner in view; these four over the
+        samples with a depth image, None without any),
         ``ms_per_frame`` (median), ``ms_per_stage``, ``per_towel``, ``skipped`` (not
         held by a corner) and ``failures``.
     """
     from garment_perception.imaging.depth import depth_to_metres
     from garment_perception.towel.analysis import analyse_edge_graph, analyse_towel
 
+    samples = sorted(p for p in Path(folder).iterdir() if p.is_dir())
+    if not from_graph and samples and not any((p / "depth_mm.png").exists()
+                                               for p in samples):
+        raise DatasetError(f"no depth images in {folder}: a set of edge graphs alone "
+                           "is read with --from-graph")
     rows, failures, skipped, timings = [], [], [], []
-    for sample in sorted(p for p in Path(folder).iterdir() if p.is_dir()):
+    for sample in samples:
         try:
             meta = json.loads((sample / "meta.json").read_text(encoding="utf-8"))
             if meta.get("garment") != "towel":
@@ -341,12 +372,20 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
                 skipped.append({"sample": sample.name, "reason": "not held by a corner"})
                 continue
             truth = read_edge_graph(sample / "edge_graph.json")
+            given = truth if with_kinds else without_kinds(truth)
+            if "camera" not in meta:  # a set of edge graphs alone (`--kind towel-layered`)
+                if not from_graph:
+                    raise DatasetError("no depth camera in meta.json: this sample is an "
+                                       "edge graph only (use --from-graph)")
+                analysis = analyse_edge_graph(given, params=params)
+                rows.append({"sample": sample.name, **score_topology(
+                    analysis.topology, truth, side_names(meta), tolerance=tolerance)})
+                timings.append(analysis.seconds)
+                continue
             K = np.asarray(meta["camera"]["K"], dtype=np.float64)
             exact = depth_to_metres(read_image(sample / "depth_mm.png"))
             if from_graph:
-                given = truth if with_kinds else without_kinds(truth)
                 analysis = analyse_edge_graph(given, depth=exact, K=K, params=params)
-                depth_m = exact
             else:
                 name = "depth_noisy_mm.png" if noisy else "depth_mm.png"
                 depth_m = exact if not noisy else depth_to_metres(read_image(sample / name))
@@ -358,8 +397,9 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         rows.append({"sample": sample.name, **row})
         timings.append(analysis.seconds)
     n = len(rows)
-    px = [e for r in rows for e in r["corner_errors_px"]]
-    cm = [100 * e for r in rows for e in r["corner_errors_m"]]
+    scored = [r for r in rows if "grasp_success" in r]  # those with a depth image
+    px = [e for r in scored for e in r["corner_errors_px"]]
+    cm = [100 * e for r in scored for e in r["corner_errors_m"]]
     chains = sum(r["grasp_chains"] for r in rows)
     stages = list(timings[0]) if timings else []
     return {
@@ -375,13 +415,13 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "corner_error_px": float(np.median(px)) if px else None,
         "corner_error_cm": float(np.median(cm)) if cm else None,
         "corners_found": float(np.mean([e <= 15 for e in px])) if px else 0.0,
-        "grasp_success_rate": sum(r["grasp_success"] for r in rows) / n if n else 0.0,
+        "grasp_success_rate": _share(scored, "grasp_success"),
         "grasp_success_by_kind": {
-            kind: [sum(r["proposal_kind"] == kind for r in rows),
-                   sum(r["grasp_success"] for r in rows if r["proposal_kind"] == kind)]
-            for kind in sorted({r["proposal_kind"] for r in rows} - {None})},
-        "grasp_any_rate": sum(r["grasp_any"] for r in rows) / n if n else 0.0,
-        "neighbour_visible_rate": sum(r["neighbour_visible"] for r in rows) / n if n else 0.0,
+            kind: [sum(r["proposal_kind"] == kind for r in scored),
+                   sum(r["grasp_success"] for r in scored if r["proposal_kind"] == kind)]
+            for kind in sorted({r["proposal_kind"] for r in scored} - {None})},
+        "grasp_any_rate": _share(scored, "grasp_any"),
+        "neighbour_visible_rate": _share(scored, "neighbour_visible"),
         "ms_per_frame": 1000 * float(np.median([t["total"] for t in timings]))
         if timings else 0.0,
         "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},

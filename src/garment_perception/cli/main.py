@@ -338,7 +338,9 @@ def simulate_folded_command(
 @simulate_app.command("dataset")
 @_one_line_errors
 def simulate_dataset_command(
-    kind: str = typer.Option(..., help="towel | lowest-point | folded."),
+    kind: str = typer.Option(..., help="towel | lowest-point | folded | towel-layered "
+                             "(towels hanging as flat folded layers: edge graphs only, "
+                             "no physics)."),
     n: int = typer.Option(..., help="Number of samples."),
     out: Path = typer.Option(..., help="Dataset folder (manifest.csv goes here)."),
     seed: int = typer.Option(0, help="Dataset seed; the same seed writes the same data."),
@@ -352,6 +354,15 @@ def simulate_dataset_command(
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.sim.dataset import generate_dataset
 
+    if kind == "towel-layered":
+        from garment_perception.sim.layered import write_layered_towels
+
+        rows = write_layered_towels(out, n, seed=seed)
+        folds = [r["params"]["folds"] for r in rows]
+        counts = ", ".join(f"{folds.count(k)} with {k} folds" for k in sorted(set(folds)))
+        console.print(f"wrote {len(rows)} layered towels to {out} (edge graphs; {counts})",
+                      highlight=False)
+        return
     options = {k: v for k, v in (("garment", garment), ("variant", variant)) if v}
     summary = generate_dataset(kind, n, seed=seed, out=out, jobs=jobs or default_jobs(),
                                attempts=attempts, options=options)

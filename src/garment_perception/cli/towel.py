@@ -121,14 +121,16 @@ def bench_towel(
         f"{r['corner_error_px']:.1f} px / {r['corner_error_cm']:.1f} cm"
     kinds = ", ".join(f"as {k} {hit}/{n}" for k, (n, hit) in
                       r["grasp_success_by_kind"].items())
+    grasps = "no depth images: corners and grasps not scored" \
+        if r["grasp_success_rate"] is None else \
+        (f"corner error {err} ({100 * r['corners_found']:.0f}% of visible neighbours "
+         f"found); first grasp within 5 cm {100 * r['grasp_success_rate']:.1f}% ({kinds}; "
+         f"some proposal within 5 cm {100 * r['grasp_any_rate']:.1f}%, a neighbour in "
+         f"view {100 * r['neighbour_visible_rate']:.1f}%)")
     console.print(f"{r['n']} towels from {source}: sides at the lowest point right "
                   f"{r['topology_correct']}/{r['n']} ({r['ties']} ties), all chains at G "
                   f"and L right {r['strict_correct']}/{r['n']}, chains at G "
-                  f"{100 * r['grasp_chain_rate']:.1f}%; corner error {err} "
-                  f"({100 * r['corners_found']:.0f}% of visible neighbours found); first "
-                  f"grasp within 5 cm {100 * r['grasp_success_rate']:.1f}% ({kinds}; "
-                  f"some proposal within 5 cm {100 * r['grasp_any_rate']:.1f}%, a "
-                  f"neighbour in view {100 * r['neighbour_visible_rate']:.1f}%); "
+                  f"{100 * r['grasp_chain_rate']:.1f}%; {grasps}; "
                   f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms); "
                   f"{len(r['skipped'])} skipped, {len(r['failures'])} failed",
                   highlight=False)

@@ -1,0 +1,368 @@
+"""Towels hanging from a corner as flat layers: the report's configurations, by exact geometry.
+
+The report (section 3) reasons about a towel that, held by one corner, "will exhibit
+simple folds, largely resembling layers of planar polygons", and it evaluated that
+reasoning on 50 such configurations whose edges and junctions were drawn by hand. The
+physically simulated towels (:mod:`garment_perception.sim.scenarios`) are far messier
+than that (a median of 6 folds, a side in up to 7 pieces). This module makes the
+report's kind of configuration exactly, with no physics engine:
+
+1. a rectangle (a flat towel) hangs from one corner ``G``: it turns about ``G`` until
+   its centre of mass lies straight below it;
+2. it is folded up to three times along a line through ``G`` (the report: folds
+   "usually start close to the grasping point"), sometimes once along a line lower
+   down; each fold reflects the layers on one side of the line across it, laid in
+   front of the rest or behind it, and the folded stack hangs again from ``G``;
+3. configurations that break the report's premises are drawn again: the lowest point
+   must be the corner ``L`` opposite ``G``, and the layer holding it must cover the
+   towel's diagonal (no lower fold moved ``L``: it is still a diagonal's length from
+   ``G``).
+
+The visible edges, front layer first, are the layers' borders not covered by a layer in
+front: a hem where the border is the towel's own side (``"u0"``, ``"u1"``, ``"v0"``,
+``"v1"``, as in :mod:`garment_perception.sim.edge_graph`), a fold where it is a fold
+line. Noded where they meet, they make the ground-truth edge graph, in the simulator's
+JSON format.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import shapely
+from shapely import affinity
+
+from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
+
+__all__ = ["LayeredTowel", "layered_towel", "write_layered_towels"]
+
+_EPS = 1e-6  # metres: points this close are one point
+_PX_PER_M = 400.0  # a towel about 1.4 m from a VGA depth camera (f = 570 px)
+_GRASP_PX = np.array([320.0, 40.0])
+_GRID_PX = 0.01  # the graph's coordinates are rounded to this
+
+
+@dataclass(frozen=True)
+class LayeredTowel:
+    """One towel hanging from a corner as flat layers.
+
+    Attributes
+    ----------
+    graph : EdgeGraph
+        The visible hems and folds (``kind`` and ``side`` set), in pixels of a 640 x 480
+        image, the grasp pixel set.
+    width, height : float
+        Metres along the towel's ``u`` and ``v`` directions.
+    held : tuple of float
+        ``(u, v)`` of the held corner, each 0 or 1.
+    folds : int
+        How many folds it has.
+    layers : int
+        How many layers the folded towel has (pieces of cloth, front to back).
+    """
+
+    graph: EdgeGraph
+    width: float
+    height: float
+    held: tuple
+    folds: int
+    layers: int
+
+    def meta(self) -> dict:
+        """Return the sample's description, in the simulator's ``meta.json`` keys."""
+        return {"scenario": "towel-layered", "garment": "towel",
+                "params": {"width": self.width, "height": self.height,
+                           "folds": self.folds, "layers": self.layers},
+                "steps": [{"action": "grasp", "uv": list(self.held)}]}
+
+
+def _hang(layers: list, grasp: np.ndarray) -> list:
+    """Turn the stack about the grasp point until its centre of mass is below it."""
+    areas = np.array([p.area for p, _ in layers])
+    centres = np.array([p.centroid.coords[0] for p, _ in layers])
+    c = (areas[:, None] * centres).sum(axis=0) / areas.sum() - grasp
+    # image axes (y down): straight below is +y
+    turn = np.degrees(np.arctan2(c[0], c[1]))
+    R = _rotation(turn, grasp)
+    return [(affinity.affine_transform(p, _params(R)), R @ A) for p, A in layers]
+
+
+def _rotation(degrees: float, about: np.ndarray) -> np.ndarray:
+    t = np.radians(degrees)
+    c, s = np.cos(t), np.sin(t)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    T = np.eye(3)
+    T[:2, 2] = about - R[:2, :2] @ about
+    return T @ R
+
+
+def _reflection(point: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    d = direction / np.hypot(*direction)
+    M = 2 * np.outer(d, d) - np.eye(2)
+    A = np.eye(3)
+    A[:2, :2] = M
+    A[:2, 2] = point - M @ point
+    return A
+
+
+def _params(A: np.ndarray) -> list:
+    """Return shapely's affine parameters ``[a, b, d, e, xoff, yoff]`` of a 3 x 3 matrix."""
+    return [A[0, 0], A[0, 1], A[1, 0], A[1, 1], A[0, 2], A[1, 2]]
+
+
+def _fold(layers: list, point: np.ndarray, direction: np.ndarray, *, lift_left: bool,
+          to_front: bool) -> list | None:
+    """Fold every layer along a line; None if the line does not cut the stack in two."""
+    d = direction / np.hypot(*direction)
+    far = 10.0  # metres: the half-planes reach past any towel
+    n = np.array([-d[1], d[0]])
+    line = [point - far * d, point + far * d]
+    left = shapely.Polygon([*line, line[1] + far * n, line[0] + far * n])
+    right = shapely.Polygon([*line, line[1] - far * n, line[0] - far * n])
+    lift, keep = (left, right) if lift_left else (right, left)
+    R = _reflection(point, d)
+    flaps, bases = [], []
+    for poly, A in layers:
+        for part, out in ((shapely.intersection(poly, lift), flaps),
+                          (shapely.intersection(poly, keep), bases)):
+            for piece in shapely.get_parts(part):
+                if isinstance(piece, shapely.Polygon) and piece.area > 1e-4:
+                    out.append((piece, A))
+    if not flaps or not bases:
+        return None
+    lifted = [(affinity.affine_transform(p, _params(R)), R @ A) for p, A in flaps]
+    # turning the flap over reverses its layers' order
+    return lifted[::-1] + bases if to_front else bases + lifted[::-1]
+
+
+def _towel_side(a, b, A_inv, width: float, height: float) -> str | None:
+    """Return the towel side (``"u0"`` ... ``"v1"``) a layer border lies on, or None."""
+    p, q = (A_inv[:2, :2] @ x + A_inv[:2, 2] for x in (a, b))
+    tol = 1e-6
+    for name, axis, value in (("u0", 0, 0.0), ("u1", 0, width), ("v0", 1, 0.0),
+                              ("v1", 1, height)):
+        if abs(p[axis] - value) < tol and abs(q[axis] - value) < tol:
+            return name
+    return None
+
+
+def _visible_borders(layers: list, width: float, height: float) -> list:
+    """``(LineString, side or None)`` of each visible stretch of a layer border."""
+    covered = shapely.Polygon()
+    out = []
+    for poly, A in layers:
+        A_inv = np.linalg.inv(A)
+        hidden = covered.buffer(1e-8)  # a border along a front one was drawn with it
+        for ring in (poly.exterior, *poly.interiors):
+            xy = np.asarray(ring.coords)
+            for a, b in zip(xy[:-1], xy[1:], strict=True):
+                if np.hypot(*(b - a)) < _EPS:
+                    continue
+                seen = shapely.difference(shapely.LineString([a, b]), hidden)
+                side = _towel_side(a, b, A_inv, width, height)
+                out += [(s, side) for s in shapely.get_parts(seen)
+                        if isinstance(s, shapely.LineString) and s.length > 1e-4]
+        covered = shapely.union(covered, poly)
+    return out
+
+
+def _edge_graph(borders: list, grasp_m: np.ndarray) -> EdgeGraph:
+    """Node the visible borders and join their pieces into edges between junctions."""
+    def px(xy):
+        return _GRASP_PX + _PX_PER_M * (np.asarray(xy) - grasp_m)
+
+    lines = [shapely.LineString(px(np.asarray(s.coords))) for s, _ in borders]
+    # snap-rounded noding: a border cut where a front layer covers it ends on that
+    # layer's border, which is split there (a T-junction)
+    noded = shapely.get_parts(shapely.union_all(lines, grid_size=_GRID_PX))
+    tree = shapely.STRtree(lines)
+    pieces = []  # (a, b, side)
+    for seg in noded:
+        xy = np.asarray(seg.coords)
+        for a, b in zip(xy[:-1], xy[1:], strict=True):
+            mid = shapely.Point((a + b) / 2)
+            k = min(tree.query(mid, predicate="dwithin", distance=2 * _GRID_PX),
+                    default=None)  # the front-most border under it (drawn first)
+            if k is not None:
+                pieces.append((tuple(a), tuple(b), borders[k][1]))
+    at: dict = {}
+    for i, (a, b, _) in enumerate(pieces):
+        at.setdefault(a, []).append(i)
+        at.setdefault(b, []).append(i)
+
+    def continues(node, i, k):
+        """Whether the edge runs straight on through ``node`` from piece i to piece k."""
+        if len(at[node]) != 2 or pieces[i][2] != pieces[k][2]:
+            return False
+        u, v = (np.subtract(pieces[m][1] if pieces[m][0] == node else pieces[m][0], node)
+                for m in (i, k))
+        return -(u @ v) / (np.hypot(*u) * np.hypot(*v)) > np.cos(np.radians(1.0))
+
+    used, polylines = set(), []
+    for i in range(len(pieces)):
+        if i in used:
+            continue
+        used.add(i)
+        chain = [pieces[i][0], pieces[i][1]]
+        for end in (1, 0):  # grow from the piece's end, then from its start
+            m = i
+            while True:
+                node = chain[-1] if end else chain[0]
+                nxt = [k for k in at[node] if k != m and k not in used]
+                if not nxt or not continues(node, m, nxt[0]):
+                    break
+                m = nxt[0]
+                used.add(m)
+                a, b, _ = pieces[m]
+                other = b if a == node else a
+                chain = chain + [other] if end else [other] + chain
+        polylines.append((np.array(chain, float), pieces[i][2]))
+    ids = {}
+    for pts, _ in polylines:
+        for p in (pts[0], pts[-1]):
+            ids.setdefault(tuple(p), len(ids))
+    edges = tuple(TowelEdge(k, pts, (ids[tuple(pts[0])], ids[tuple(pts[-1])]),
+                            "fold" if side is None else "hem", side)
+                  for k, (pts, side) in enumerate(polylines))
+    ends: dict = {}
+    for e in edges:
+        for j in e.junctions:
+            ends.setdefault(j, []).append(e.id)
+    junctions = tuple(Junction(j, np.array(xy), tuple(ends[j])) for xy, j in ids.items())
+    return EdgeGraph(edges, junctions, px(grasp_m), (640, 480))
+
+
+def layered_towel(rng: np.random.Generator, *, folds: int | None = None,
+                  max_tries: int = 100) -> LayeredTowel:
+    """Draw one towel hanging from a corner as flat layers.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    folds : int, optional
+        How many folds (default: 0 to 3 drawn, 1 and 2 most often). All but a lower
+        fold pass through the grasp point.
+    max_tries : int, default 100
+        Draws before giving up (a towel is drawn again when ten fold lines in a row
+        miss the stack, or when the folded towel breaks the report's premises: see
+        the module's notes).
+
+    Returns
+    -------
+    LayeredTowel
+
+    Raises
+    ------
+    RuntimeError
+        If no draw in ``max_tries`` gives a towel that keeps the premises.
+
+    Notes
+    -----
+    Polygon clipping and noding with shapely (GEOS): O(F L log L) for F folds and L
+    layer borders.
+
+    Examples
+    --------
+    >>> towel = layered_towel(np.random.default_rng(0), folds=0)
+    >>> sorted(e.side for e in towel.graph.edges)  # a flat towel shows its four sides
+    ['u0', 'u1', 'v0', 'v1']
+    """
+    for _ in range(max_tries):
+        long_side = rng.uniform(0.40, 0.65)
+        short_side = long_side / rng.uniform(1.0, 2.0)
+        width, height = (long_side, short_side) if rng.random() < 0.5 \
+            else (short_side, long_side)
+        held = (float(rng.integers(2)), float(rng.integers(2)))
+        grasp = np.array([held[0] * width, held[1] * height])
+        rect = shapely.box(0.0, 0.0, width, height)
+        layers = _hang([(rect, np.eye(3))], grasp)
+        n = int(rng.choice([0, 1, 2, 3], p=[0.1, 0.4, 0.35, 0.15])) if folds is None \
+            else folds
+        lower = n > 0 and rng.random() < 0.3  # the last fold lower down, not through G
+        for k in range(n):
+            for _ in range(10):  # a line that cuts the stack in two
+                folded = _random_fold(layers, grasp, rng, lower=lower and k == n - 1)
+                if folded is not None:
+                    layers = _hang(folded, grasp)
+                    break
+            else:
+                break
+        else:
+            if not _hangs_as_assumed(layers, held, width, height):
+                continue
+            graph = _edge_graph(_visible_borders(layers, width, height), grasp)
+            return LayeredTowel(graph, width, height, held, n, len(layers))
+    raise RuntimeError(f"no layered towel hung from its corner in {max_tries} draws")
+
+
+def _random_fold(layers: list, grasp: np.ndarray, rng: np.random.Generator, *,
+                 lower: bool) -> list | None:
+    """Fold the stack along a random line through G, or (``lower``) lower down."""
+    if lower:
+        union = shapely.union_all([p for p, _ in layers])
+        lo, hi = union.bounds[1], union.bounds[3]
+        point = np.array([union.centroid.x,
+                          rng.uniform(lo + 0.4 * (hi - lo), lo + 0.8 * (hi - lo))])
+        angle = np.radians(rng.uniform(-60.0, 60.0))  # from the horizontal
+        direction = np.array([np.cos(angle), np.sin(angle)])
+        normal = np.array([-direction[1], direction[0]])
+        lift_left = bool(normal @ (grasp - point) < 0)  # the held corner stays put
+    else:
+        point = grasp
+        angle = np.radians(rng.uniform(-60.0, 60.0))  # from straight down
+        direction = np.array([np.sin(angle), np.cos(angle)])
+        lift_left = bool(rng.integers(2))
+    return _fold(layers, point, direction, lift_left=lift_left,
+                 to_front=bool(rng.integers(2)))
+
+
+def _hangs_as_assumed(layers: list, held: tuple, width: float, height: float) -> bool:
+    """Whether the lowest point is the opposite corner, with the diagonal unbroken.
+
+    The report's premises: the lowest point is the corner opposite the held one, and
+    the layer holding it covers the towel's diagonal, so no fold moved that corner
+    relative to the held one (its distance from it is still the diagonal's length).
+    """
+    best, where, at = -np.inf, None, None
+    for poly, A in layers:
+        xy = np.asarray(poly.exterior.coords)
+        k = int(np.argmax(xy[:, 1]))
+        if xy[k, 1] > best + _EPS:
+            A_inv = np.linalg.inv(A)
+            best, where, at = xy[k, 1], A_inv[:2, :2] @ xy[k] + A_inv[:2, 2], xy[k]
+    if where is None:
+        return False
+    grasp = np.array([held[0] * width, held[1] * height])  # it hangs where it was
+    opposite = np.array([(1 - held[0]) * width, (1 - held[1]) * height])
+    return bool(np.hypot(*(where - opposite)) < 1e-6
+                and abs(np.hypot(*(at - grasp)) - np.hypot(width, height)) < 1e-6)
+
+
+def write_layered_towels(folder, n: int, *, seed: int = 0) -> list:
+    """Write ``n`` layered towels, ``0000/`` ... , each ``edge_graph.json`` and ``meta.json``.
+
+    Sample ``i`` is drawn from ``numpy.random.default_rng([seed, i])``, so a sample does
+    not depend on how many are written. The folders read as a towel dataset:
+    ``garment bench towel --data FOLDER --from-graph`` scores them (no depth image,
+    so no 3D grasp scores).
+
+    Returns
+    -------
+    list of dict
+        Each sample's ``meta.json``.
+    """
+    out = Path(folder)
+    rows = []
+    for i in range(n):
+        towel = layered_towel(np.random.default_rng([seed, i]))
+        sample = out / f"{i:04d}"
+        sample.mkdir(parents=True, exist_ok=True)
+        (sample / "edge_graph.json").write_text(json.dumps(towel.graph.to_dict()),
+                                                encoding="utf-8")
+        meta = {**towel.meta(), "seed": [seed, i]}
+        (sample / "meta.json").write_text(json.dumps(meta, indent=1), encoding="utf-8")
+        rows.append(meta)
+    return rows

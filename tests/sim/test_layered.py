@@ -1,0 +1,101 @@
+"""Towels hanging from a corner as flat folded layers (the report's configurations)."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from garment_perception.bench.towel import run_towel_benchmark, side_names, without_kinds
+from garment_perception.cli.main import app
+from garment_perception.errors import DatasetError
+from garment_perception.sim.layered import layered_towel, write_layered_towels
+from garment_perception.towel import analyse_edge_graph
+from garment_perception.towel.graph import EdgeGraph
+
+#: the two sides at the corner opposite each held corner (u, v)
+_SIDES_AT_L = {(0.0, 0.0): {"u1", "v1"}, (1.0, 1.0): {"u0", "v0"},
+               (1.0, 0.0): {"u0", "v1"}, (0.0, 1.0): {"u1", "v0"}}
+
+
+def _at(graph, xy, tol=0.5):
+    return [e for e in graph.edges if min(np.hypot(*(e.ends - xy).T)) < tol]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_an_unfolded_towel_hangs_by_its_diagonal_and_shows_its_four_sides(seed):
+    towel = layered_towel(np.random.default_rng(seed), folds=0)
+    g = towel.graph
+    assert sorted(e.side for e in g.edges) == ["u0", "u1", "v0", "v1"]
+    assert towel.layers == 1 and towel.folds == 0
+    L = g.lowest_junction().xy
+    # hanging from a corner, the centre of mass below it: the diagonal is vertical
+    assert abs(L[0] - g.grasp_pixel[0]) < 1e-2
+    assert np.hypot(*(L - g.grasp_pixel)) == pytest.approx(
+        400 * np.hypot(towel.width, towel.height), abs=0.02)
+    assert {e.side for e in _at(g, L)} == _SIDES_AT_L[towel.held]
+    assert {e.side for e in _at(g, g.grasp_pixel)} == {"u0", "u1", "v0", "v1"} \
+        - _SIDES_AT_L[towel.held]
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_a_folded_towel_keeps_the_report_s_premises_and_a_whole_graph(seed):
+    towel = layered_towel(np.random.default_rng([7, seed]), folds=2)
+    g = towel.graph
+    again = EdgeGraph.from_dict(json.loads(json.dumps(g.to_dict())))  # checks it holds
+    assert len(again.edges) == len(g.edges)
+    ids = {j.id for j in g.junctions}
+    for e in g.edges:
+        assert set(e.junctions) <= ids and e.length > 0
+        assert (e.kind == "hem") == (e.side is not None)
+        for j, end in zip(e.junctions, e.ends, strict=True):
+            assert np.allclose(g.junction(j).xy, end)
+    assert any(e.kind == "fold" for e in g.edges)
+    # the lowest point is the corner opposite the held one, the diagonal unbroken
+    L = g.lowest_junction()
+    assert {g.edge(k).side for k in L.edges} == _SIDES_AT_L[towel.held]
+    assert np.hypot(*(L.xy - g.grasp_pixel)) == pytest.approx(
+        400 * np.hypot(towel.width, towel.height), abs=0.02)
+    assert _at(g, g.grasp_pixel)  # edges start at the held corner
+
+
+def test_the_same_seed_draws_the_same_towel():
+    a, b = (layered_towel(np.random.default_rng(3)) for _ in range(2))
+    assert json.dumps(a.graph.to_dict()) == json.dumps(b.graph.to_dict())
+
+
+def test_a_flat_towel_s_sides_are_read_from_its_graph():
+    for seed in range(6):
+        towel = layered_towel(np.random.default_rng(seed), folds=0)
+        if max(towel.width, towel.height) < 1.2 * min(towel.width, towel.height):
+            continue  # near-square: the report says the lower side cannot be told
+        best = analyse_edge_graph(without_kinds(towel.graph)).topology.best
+        names = side_names(towel.meta())
+        found = {best.edge_sides[e.id] for e in towel.graph.edges}
+        assert found == {names[e.side] for e in towel.graph.edges}
+
+
+def test_a_folder_of_layered_towels_is_scored_from_the_graphs_only(tmp_path):
+    write_layered_towels(tmp_path, 6, seed=0)
+    r = run_towel_benchmark(tmp_path, from_graph=True)
+    assert r["n"] == 6 and not r["failures"] and not r["skipped"]
+    assert r["grasp_success_rate"] is None and r["corner_error_px"] is None
+    assert 0 <= r["topology_correct"] <= 6
+    with pytest.raises(DatasetError, match="--from-graph"):
+        run_towel_benchmark(tmp_path)
+
+
+def test_the_cli_writes_and_benchmarks_layered_towels(tmp_path):
+    runner = CliRunner()
+    r = runner.invoke(app, ["simulate", "dataset", "--kind", "towel-layered", "--n", "4",
+                            "--seed", "2", "--out", str(tmp_path / "set")])
+    assert r.exit_code == 0, r.output
+    assert "wrote 4 layered towels" in r.output
+    out = tmp_path / "r.json"
+    r = runner.invoke(app, ["bench", "towel", "--data", str(tmp_path / "set"),
+                            "--from-graph", "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    assert "corners and grasps not scored" in " ".join(r.output.split())
+    assert json.loads(out.read_text())["n"] == 4
+    r = runner.invoke(app, ["bench", "towel", "--data", str(tmp_path / "set")])
+    assert r.exit_code == 1 and "--from-graph" in r.output
