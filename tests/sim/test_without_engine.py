@@ -44,3 +44,15 @@ def test_simulating_without_the_engine_says_how_to_install_it():
     assert out.returncode == 1
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and "garment-perception[sim]" in lines[0], out.stderr
+
+
+def test_layered_towels_need_no_engine(tmp_path):
+    out = run(f"""
+        import sys
+        from garment_perception.cli.main import app
+        sys.argv = ["garment", "simulate", "dataset", "--kind", "towel-layered", "--n", "2",
+                    "--out", {str(tmp_path)!r}]
+        app()
+    """)
+    assert out.returncode == 0, out.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["0000", "0001"]
