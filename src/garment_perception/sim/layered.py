@@ -141,10 +141,9 @@ def _fold(layers: list, point: np.ndarray, direction: np.ndarray, *, lift_left: 
 def _towel_side(a, b, A_inv, width: float, height: float) -> str | None:
     """Return the towel side (``"u0"`` ... ``"v1"``) a layer border lies on, or None."""
     p, q = (A_inv[:2, :2] @ x + A_inv[:2, 2] for x in (a, b))
-    tol = 1e-6
     for name, axis, value in (("u0", 0, 0.0), ("u1", 0, width), ("v0", 1, 0.0),
                               ("v1", 1, height)):
-        if abs(p[axis] - value) < tol and abs(q[axis] - value) < tol:
+        if abs(p[axis] - value) < _EPS and abs(q[axis] - value) < _EPS:
             return name
     return None
 
@@ -337,8 +336,8 @@ def _hangs_as_assumed(layers: list, held: tuple, width: float, height: float) ->
         return False
     grasp = np.array([held[0] * width, held[1] * height])  # it hangs where it was
     opposite = np.array([(1 - held[0]) * width, (1 - held[1]) * height])
-    return bool(np.hypot(*(where - opposite)) < 1e-6
-                and abs(np.hypot(*(at - grasp)) - np.hypot(width, height)) < 1e-6)
+    return bool(np.hypot(*(where - opposite)) < _EPS
+                and abs(np.hypot(*(at - grasp)) - np.hypot(width, height)) < _EPS)
 
 
 def write_layered_towels(folder, n: int, *, seed: int = 0) -> list:
