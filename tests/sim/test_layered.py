@@ -99,3 +99,24 @@ def test_the_cli_writes_and_benchmarks_layered_towels(tmp_path):
     assert json.loads(out.read_text())["n"] == 4
     r = runner.invoke(app, ["bench", "towel", "--data", str(tmp_path / "set")])
     assert r.exit_code == 1 and "--from-graph" in r.output
+
+
+def test_the_arrangement_score_reads_which_half_each_layer_is_on():
+    from dataclasses import replace
+
+    from garment_perception.bench.towel import score_arrangement
+
+    flips = 0
+    for seed in range(40):
+        towel = layered_towel(np.random.default_rng([5, seed]), folds=1)
+        t = analyse_edge_graph(without_kinds(towel.graph)).topology
+        right = score_arrangement(t, towel.meta())
+        best = t.arrangements[0] if t.arrangements else None
+        if not right or len(best.left) + len(best.right) != 1:
+            continue
+        # the one layer on the other half is on the wrong one
+        twin = replace(best, left=best.right, right=best.left)
+        assert score_arrangement(replace(t, arrangements=(twin,)), towel.meta()) is False
+        flips += 1
+    assert flips >= 5
+    assert score_arrangement(t, {**towel.meta(), "pieces": []}) is None

@@ -229,6 +229,74 @@ def score_topology(topology, truth, names: dict, *, tolerance: float = 5.0) -> d
             "ties": topology.ties, "layers": len(topology.layers)}
 
 
+def score_arrangement(topology, meta: dict, *, overlap: float = 0.5) -> bool | None:
+    """Whether the best layer arrangement puts every layer on its true half.
+
+    For towels whose layers are known (``meta["pieces"]``, written by
+    :mod:`garment_perception.sim.layered`). Each found layer is the true layer whose
+    visible part covers most of it (at least ``overlap`` of its area). Unfolded about
+    the true diagonal layer (the piece holding the lowest corner, mapped to the image as
+    it hangs), every other true layer lies on one image side of the diagonal: its half.
+    The arrangement is right when its diagonal layer is the true one and every other
+    layer it places is on its true half (found layers that are parts of the diagonal
+    layer are not scored).
+
+    Returns
+    -------
+    bool or None
+        None when there is nothing to score: no known layers, no arrangement, or no
+        layer besides the diagonal one.
+    """
+    import shapely
+
+    pieces = meta.get("pieces")
+    if not pieces or not topology.arrangements:
+        return None
+    width, height = meta["params"]["width"], meta["params"]["height"]
+    ug, vg = meta["steps"][-1]["uv"]
+    L_flat = np.array([(1 - ug) * width, (1 - vg) * height])
+    G = topology.graph.junction(topology.grasp).xy
+    L = topology.graph.junction(topology.lowest).xy
+    flats = [shapely.Polygon(p["flat_m"]).buffer(0) for p in pieces]
+    holding = [k for k, poly in enumerate(flats)
+               if poly.buffer(1e-6).covers(shapely.Point(L_flat))]
+    if not holding:
+        return None
+    diag = holding[0]  # the front-most piece at the lowest corner
+    A = np.asarray(pieces[diag]["to_px"])
+    axis = L - G
+
+    def half(k):
+        c = np.asarray(flats[k].centroid.coords[0])
+        rel = A[:, :2] @ c + A[:, 2] - G
+        return "left" if axis[0] * rel[1] - axis[1] * rel[0] > 0 else "right"
+
+    covered, visible = shapely.Polygon(), []
+    for p in pieces:
+        poly = shapely.Polygon(p["polygon_px"]).buffer(0)
+        visible.append(shapely.difference(poly, covered))
+        covered = shapely.union(covered, poly)
+
+    def match(i):
+        found = shapely.Polygon(topology.layers[i].polygon(topology.graph)).buffer(0)
+        if found.area <= 0:
+            return None
+        shares = [shapely.intersection(found, v).area / found.area for v in visible]
+        k = int(np.argmax(shares))
+        return k if shares[k] >= overlap else None
+
+    best = topology.arrangements[0]
+    if match(best.diagonal) != diag:
+        return False
+    placed = [(i, name) for name, run in (("left", best.left), ("right", best.right))
+              for i in run]
+    scored = [(match(i), name) for i, name in placed]
+    scored = [(k, name) for k, name in scored if k != diag]
+    if not placed:
+        return None
+    return all(k is not None and half(k) == name for k, name in scored)
+
+
 def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
                 reach_m: float = 0.05) -> dict:
     """Score one analysis against the simulator's truth.
@@ -349,7 +417,9 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         neighbour corners within 15 px of a found one), ``grasp_success_rate``,
         ``grasp_success_by_kind``, ``grasp_any_rate`` (some proposal within 5 cm),
         ``neighbour_visible_rate`` (a neighbouring corner in view; these four over the
-        samples with a depth image, None without any),
+        samples with a depth image, None without any), ``arrangement_scored`` and
+        ``arrangement_correct`` (only for sets whose layers are known:
+        :func:`score_arrangement`),
         ``ms_per_frame`` (median), ``ms_per_stage``, ``per_towel``, ``skipped`` (not
         held by a corner) and ``failures``.
     """
@@ -379,7 +449,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
                                        "edge graph only (use --from-graph)")
                 analysis = analyse_edge_graph(given, params=params)
                 rows.append({"sample": sample.name, **score_topology(
-                    analysis.topology, truth, side_names(meta), tolerance=tolerance)})
+                    analysis.topology, truth, side_names(meta), tolerance=tolerance),
+                    "arrangement_correct": score_arrangement(analysis.topology, meta)})
                 timings.append(analysis.seconds)
                 continue
             K = np.asarray(meta["camera"]["K"], dtype=np.float64)
@@ -425,5 +496,15 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "ms_per_frame": 1000 * float(np.median([t["total"] for t in timings]))
         if timings else 0.0,
         "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},
+        **_arrangement_counts(rows),
         "per_towel": rows, "skipped": skipped, "failures": failures,
     }
+
+
+def _arrangement_counts(rows: list) -> dict:
+    """``arrangement_scored`` and ``arrangement_correct`` where the layers are known."""
+    scored = [r["arrangement_correct"] for r in rows
+              if r.get("arrangement_correct") is not None]
+    if not any("arrangement_correct" in r for r in rows):
+        return {}
+    return {"arrangement_scored": len(scored), "arrangement_correct": sum(scored)}

@@ -121,7 +121,9 @@ def bench_towel(
         f"{r['corner_error_px']:.1f} px / {r['corner_error_cm']:.1f} cm"
     kinds = ", ".join(f"as {k} {hit}/{n}" for k, (n, hit) in
                       r["grasp_success_by_kind"].items())
-    grasps = "no depth images: corners and grasps not scored" \
+    layers = f"; layers placed on their true halves {r['arrangement_correct']}/" \
+        f"{r['arrangement_scored']}" if "arrangement_scored" in r else ""
+    grasps = f"no depth images: corners and grasps not scored{layers}" \
         if r["grasp_success_rate"] is None else \
         (f"corner error {err} ({100 * r['corners_found']:.0f}% of visible neighbours "
          f"found); first grasp within 5 cm {100 * r['grasp_success_rate']:.1f}% ({kinds}; "

@@ -62,6 +62,10 @@ class LayeredTowel:
         How many folds it has.
     layers : int
         How many layers the folded towel has (pieces of cloth, front to back).
+    pieces : tuple of dict
+        The layers, front to back: ``"flat_m"`` (the piece's corners on the flat towel,
+        metres, ``(u * width, v * height)``), ``"to_px"`` (the 2 x 3 affine map from
+        there to the image) and ``"polygon_px"`` (its corners in the image).
     """
 
     graph: EdgeGraph
@@ -70,13 +74,15 @@ class LayeredTowel:
     held: tuple
     folds: int
     layers: int
+    pieces: tuple = ()
 
     def meta(self) -> dict:
         """Return the sample's description, in the simulator's ``meta.json`` keys."""
         return {"scenario": "towel-layered", "garment": "towel",
                 "params": {"width": self.width, "height": self.height,
                            "folds": self.folds, "layers": self.layers},
-                "steps": [{"action": "grasp", "uv": list(self.held)}]}
+                "steps": [{"action": "grasp", "uv": list(self.held)}],
+                "pieces": list(self.pieces)}
 
 
 def _hang(layers: list, grasp: np.ndarray) -> list:
@@ -166,6 +172,22 @@ def _visible_borders(layers: list, width: float, height: float) -> list:
                         if isinstance(s, shapely.LineString) and s.length > 1e-4]
         covered = shapely.union(covered, poly)
     return out
+
+
+def _pieces(layers: list, grasp_m: np.ndarray) -> tuple:
+    """Each layer's flat corners, its map to the image and its image corners."""
+    to_px = np.eye(3)
+    to_px[:2, :2] *= _PX_PER_M
+    to_px[:2, 2] = _GRASP_PX - _PX_PER_M * grasp_m
+    out = []
+    for poly, A in layers:
+        M = to_px @ A
+        xy = np.asarray(poly.exterior.coords)[:-1]
+        flat = (np.linalg.inv(A)[:2, :2] @ xy.T).T + np.linalg.inv(A)[:2, 2]
+        out.append({"flat_m": np.round(flat, 9).tolist(),
+                    "to_px": np.round(M[:2], 9).tolist(),
+                    "polygon_px": np.round((M[:2, :2] @ flat.T).T + M[:2, 2], 3).tolist()})
+    return tuple(out)
 
 
 def _edge_graph(borders: list, grasp_m: np.ndarray) -> EdgeGraph:
@@ -293,7 +315,8 @@ def layered_towel(rng: np.random.Generator, *, folds: int | None = None,
             if not _hangs_as_assumed(layers, held, width, height):
                 continue
             graph = _edge_graph(_visible_borders(layers, width, height), grasp)
-            return LayeredTowel(graph, width, height, held, n, len(layers))
+            return LayeredTowel(graph, width, height, held, n, len(layers),
+                                _pieces(layers, grasp))
     raise RuntimeError(f"no layered towel hung from its corner in {max_tries} draws")
 
 
