@@ -15,6 +15,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import shapely
 from scipy.spatial import cKDTree
 
 from garment_perception.errors import DatasetError, GarmentPerceptionError
@@ -230,7 +231,7 @@ def score_topology(topology, truth, names: dict, *, tolerance: float = 5.0) -> d
 
 
 def score_arrangement(topology, meta: dict, *, overlap: float = 0.5) -> bool | None:
-    """Whether the best layer arrangement puts every layer on its true half.
+    """Tell whether the best layer arrangement puts every layer on its true half.
 
     For towels whose layers are known (``meta["pieces"]``, written by
     :mod:`garment_perception.sim.layered`). Each found layer is the true layer whose
@@ -247,10 +248,9 @@ def score_arrangement(topology, meta: dict, *, overlap: float = 0.5) -> bool | N
         None when there is nothing to score: no known layers, no arrangement, or no
         layer besides the diagonal one.
     """
-    import shapely
-
     pieces = meta.get("pieces")
-    if not pieces or not topology.arrangements:
+    best = topology.arrangements[0] if topology.arrangements else None
+    if not pieces or best is None or not best.left + best.right:
         return None
     width, height = meta["params"]["width"], meta["params"]["height"]
     ug, vg = meta["steps"][-1]["uv"]
@@ -285,16 +285,11 @@ def score_arrangement(topology, meta: dict, *, overlap: float = 0.5) -> bool | N
         k = int(np.argmax(shares))
         return k if shares[k] >= overlap else None
 
-    best = topology.arrangements[0]
     if match(best.diagonal) != diag:
         return False
-    placed = [(i, name) for name, run in (("left", best.left), ("right", best.right))
+    placed = [(match(i), name) for name, run in (("left", best.left), ("right", best.right))
               for i in run]
-    scored = [(match(i), name) for i, name in placed]
-    scored = [(k, name) for k, name in scored if k != diag]
-    if not placed:
-        return None
-    return all(k is not None and half(k) == name for k, name in scored)
+    return all(k is not None and half(k) == name for k, name in placed if k != diag)
 
 
 def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
