@@ -85,6 +85,114 @@ class LayeredTowel:
                 "pieces": list(self.pieces)}
 
 
+def layered_towel(rng: np.random.Generator, *, folds: int | None = None,
+                  max_tries: int = 100) -> LayeredTowel:
+    """Draw one towel hanging from a corner as flat layers.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    folds : int, optional
+        How many folds (default: 0 to 3 drawn, 1 and 2 most often). All but a lower
+        fold pass through the grasp point.
+    max_tries : int, default 100
+        Draws before giving up (a towel is drawn again when ten fold lines in a row
+        miss the stack, or when the folded towel breaks the report's premises: see
+        the module's notes).
+
+    Returns
+    -------
+    LayeredTowel
+
+    Raises
+    ------
+    ValueError
+        If ``folds`` is negative.
+    RuntimeError
+        If no draw in ``max_tries`` gives a towel that keeps the premises.
+
+    Notes
+    -----
+    Polygon clipping and noding with shapely (GEOS): O(F L log L) for F folds and L
+    layer borders.
+
+    Examples
+    --------
+    >>> towel = layered_towel(np.random.default_rng(0), folds=0)
+    >>> sorted(e.side for e in towel.graph.edges)  # a flat towel shows its four sides
+    ['u0', 'u1', 'v0', 'v1']
+    >>> layered_towel(np.random.default_rng(0), folds=-1)
+    Traceback (most recent call last):
+    ...
+    ValueError: folds must be a count of folds (0 or more), got -1
+    """
+    if folds is not None and (int(folds) != folds or folds < 0):
+        raise ValueError(f"folds must be a count of folds (0 or more), got {folds!r}")
+    for _ in range(max_tries):
+        long_side = rng.uniform(0.40, 0.65)
+        short_side = long_side / rng.uniform(1.0, 2.0)
+        width, height = (long_side, short_side) if rng.random() < 0.5 \
+            else (short_side, long_side)
+        held = (float(rng.integers(2)), float(rng.integers(2)))
+        grasp = np.array([held[0] * width, held[1] * height])
+        rect = shapely.box(0.0, 0.0, width, height)
+        layers = _hang([(rect, np.eye(3))], grasp)
+        n = int(rng.choice([0, 1, 2, 3], p=[0.1, 0.4, 0.35, 0.15])) if folds is None \
+            else folds
+        lower = n > 0 and rng.random() < 0.3  # the last fold lower down, not through G
+        for k in range(n):
+            for _ in range(10):  # a line that cuts the stack in two
+                folded = _random_fold(layers, grasp, rng, lower=lower and k == n - 1)
+                if folded is not None:
+                    layers = _hang(folded, grasp)
+                    break
+            else:
+                break
+        else:
+            if not _hangs_as_assumed(layers, held, width, height):
+                continue
+            graph = _edge_graph(_visible_borders(layers, width, height), grasp)
+            return LayeredTowel(graph, width, height, held, n, len(layers),
+                                _pieces(layers, grasp))
+    raise RuntimeError(f"no layered towel hung from its corner in {max_tries} draws")
+
+
+def write_layered_towels(folder, n: int, *, seed: int = 0) -> list:
+    """Write ``n`` layered towels, ``0000/`` ... , each ``edge_graph.json`` and ``meta.json``.
+
+    Sample ``i`` is drawn from ``numpy.random.default_rng([seed, i])``, so a sample does
+    not depend on how many are written. The folders read as a towel dataset:
+    ``garment bench towel --data FOLDER --from-graph`` scores them (no depth image,
+    so no 3D grasp scores).
+
+    Returns
+    -------
+    list of dict
+        Each sample's ``meta.json``.
+
+    Raises
+    ------
+    ValueError
+        If ``n`` is negative.
+    """
+    if n < 0:
+        raise ValueError(f"n must be 0 or more, got {n}")
+    out = Path(folder)
+    rows = []
+    for i in range(n):
+        towel = layered_towel(np.random.default_rng([seed, i]))
+        sample = out / f"{i:04d}"
+        sample.mkdir(parents=True, exist_ok=True)
+        (sample / "edge_graph.json").write_text(json.dumps(towel.graph.to_dict()),
+                                                encoding="utf-8")
+        meta = {**towel.meta(), "seed": [seed, i]}
+        (sample / "meta.json").write_text(json.dumps(meta, indent=1), encoding="utf-8")
+        rows.append(meta)
+    return rows
+
+
+# --- helpers -----------------------------------------------------------------------
+
 def _hang(layers: list, grasp: np.ndarray) -> list:
     """Turn the stack about the grasp point until its centre of mass is below it."""
     areas = np.array([p.area for p, _ in layers])
@@ -97,6 +205,7 @@ def _hang(layers: list, grasp: np.ndarray) -> list:
 
 
 def _rotation(degrees: float, about: np.ndarray) -> np.ndarray:
+    """Return the 3 x 3 rotation by ``degrees`` about a point (image axes, y down)."""
     t = np.radians(degrees)
     c, s = np.cos(t), np.sin(t)
     R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -106,6 +215,7 @@ def _rotation(degrees: float, about: np.ndarray) -> np.ndarray:
 
 
 def _reflection(point: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Return the 3 x 3 reflection across the line through ``point`` along ``direction``."""
     d = direction / np.hypot(*direction)
     M = 2 * np.outer(d, d) - np.eye(2)
     A = np.eye(3)
@@ -256,70 +366,6 @@ def _edge_graph(borders: list, grasp_m: np.ndarray) -> EdgeGraph:
     return EdgeGraph(edges, junctions, px(grasp_m), (640, 480))
 
 
-def layered_towel(rng: np.random.Generator, *, folds: int | None = None,
-                  max_tries: int = 100) -> LayeredTowel:
-    """Draw one towel hanging from a corner as flat layers.
-
-    Parameters
-    ----------
-    rng : numpy.random.Generator
-    folds : int, optional
-        How many folds (default: 0 to 3 drawn, 1 and 2 most often). All but a lower
-        fold pass through the grasp point.
-    max_tries : int, default 100
-        Draws before giving up (a towel is drawn again when ten fold lines in a row
-        miss the stack, or when the folded towel breaks the report's premises: see
-        the module's notes).
-
-    Returns
-    -------
-    LayeredTowel
-
-    Raises
-    ------
-    RuntimeError
-        If no draw in ``max_tries`` gives a towel that keeps the premises.
-
-    Notes
-    -----
-    Polygon clipping and noding with shapely (GEOS): O(F L log L) for F folds and L
-    layer borders.
-
-    Examples
-    --------
-    >>> towel = layered_towel(np.random.default_rng(0), folds=0)
-    >>> sorted(e.side for e in towel.graph.edges)  # a flat towel shows its four sides
-    ['u0', 'u1', 'v0', 'v1']
-    """
-    for _ in range(max_tries):
-        long_side = rng.uniform(0.40, 0.65)
-        short_side = long_side / rng.uniform(1.0, 2.0)
-        width, height = (long_side, short_side) if rng.random() < 0.5 \
-            else (short_side, long_side)
-        held = (float(rng.integers(2)), float(rng.integers(2)))
-        grasp = np.array([held[0] * width, held[1] * height])
-        rect = shapely.box(0.0, 0.0, width, height)
-        layers = _hang([(rect, np.eye(3))], grasp)
-        n = int(rng.choice([0, 1, 2, 3], p=[0.1, 0.4, 0.35, 0.15])) if folds is None \
-            else folds
-        lower = n > 0 and rng.random() < 0.3  # the last fold lower down, not through G
-        for k in range(n):
-            for _ in range(10):  # a line that cuts the stack in two
-                folded = _random_fold(layers, grasp, rng, lower=lower and k == n - 1)
-                if folded is not None:
-                    layers = _hang(folded, grasp)
-                    break
-            else:
-                break
-        else:
-            if not _hangs_as_assumed(layers, held, width, height):
-                continue
-            graph = _edge_graph(_visible_borders(layers, width, height), grasp)
-            return LayeredTowel(graph, width, height, held, n, len(layers),
-                                _pieces(layers, grasp))
-    raise RuntimeError(f"no layered towel hung from its corner in {max_tries} draws")
-
-
 def _random_fold(layers: list, grasp: np.ndarray, rng: np.random.Generator, *,
                  lower: bool) -> list | None:
     """Fold the stack along a random line through G, or (``lower``) lower down."""
@@ -361,30 +407,3 @@ def _hangs_as_assumed(layers: list, held: tuple, width: float, height: float) ->
     opposite = np.array([(1 - held[0]) * width, (1 - held[1]) * height])
     return bool(np.hypot(*(where - opposite)) < _EPS
                 and abs(np.hypot(*(at - grasp)) - np.hypot(width, height)) < _EPS)
-
-
-def write_layered_towels(folder, n: int, *, seed: int = 0) -> list:
-    """Write ``n`` layered towels, ``0000/`` ... , each ``edge_graph.json`` and ``meta.json``.
-
-    Sample ``i`` is drawn from ``numpy.random.default_rng([seed, i])``, so a sample does
-    not depend on how many are written. The folders read as a towel dataset:
-    ``garment bench towel --data FOLDER --from-graph`` scores them (no depth image,
-    so no 3D grasp scores).
-
-    Returns
-    -------
-    list of dict
-        Each sample's ``meta.json``.
-    """
-    out = Path(folder)
-    rows = []
-    for i in range(n):
-        towel = layered_towel(np.random.default_rng([seed, i]))
-        sample = out / f"{i:04d}"
-        sample.mkdir(parents=True, exist_ok=True)
-        (sample / "edge_graph.json").write_text(json.dumps(towel.graph.to_dict()),
-                                                encoding="utf-8")
-        meta = {**towel.meta(), "seed": [seed, i]}
-        (sample / "meta.json").write_text(json.dumps(meta, indent=1), encoding="utf-8")
-        rows.append(meta)
-    return rows
