@@ -442,24 +442,24 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
                 if not from_graph:
                     raise DatasetError("no depth camera in meta.json: this sample is an "
                                        "edge graph only (use --from-graph)")
+                exact = None
                 analysis = analyse_edge_graph(given, params=params)
-                rows.append({"sample": sample.name, **score_topology(
-                    analysis.topology, truth, side_names(meta), tolerance=tolerance),
-                    "arrangement_correct": score_arrangement(analysis.topology, meta)})
-                timings.append(analysis.seconds)
-                continue
-            K = np.asarray(meta["camera"]["K"], dtype=np.float64)
-            exact = depth_to_metres(read_image(sample / "depth_mm.png"))
-            if from_graph:
-                analysis = analyse_edge_graph(given, depth=exact, K=K, params=params)
             else:
-                name = "depth_noisy_mm.png" if noisy else "depth_mm.png"
-                depth_m = exact if not noisy else depth_to_metres(read_image(sample / name))
-                analysis = analyse_towel(depth_m, K, truth.grasp_pixel, params=params)
+                K = np.asarray(meta["camera"]["K"], dtype=np.float64)
+                exact = depth_to_metres(read_image(sample / "depth_mm.png"))
+                if from_graph:
+                    analysis = analyse_edge_graph(given, depth=exact, K=K, params=params)
+                else:
+                    depth_m = exact if not noisy else \
+                        depth_to_metres(read_image(sample / "depth_noisy_mm.png"))
+                    analysis = analyse_towel(depth_m, K, truth.grasp_pixel, params=params)
         except (GarmentPerceptionError, OSError, ValueError) as exc:
             failures.append({"sample": sample.name, "error": str(exc)})
             continue
-        row = score_towel(analysis, truth, meta, exact, tolerance=tolerance)
+        row = score_towel(analysis, truth, meta, exact, tolerance=tolerance) \
+            if exact is not None else \
+            {**score_topology(analysis.topology, truth, side_names(meta), tolerance=tolerance),
+             "arrangement_correct": score_arrangement(analysis.topology, meta)}
         rows.append({"sample": sample.name, **row})
         timings.append(analysis.seconds)
     n = len(rows)

@@ -291,21 +291,22 @@ def _pieces(layers: list, grasp_m: np.ndarray) -> tuple:
     to_px[:2, 2] = _GRASP_PX - _PX_PER_M * grasp_m
     out = []
     for poly, A in layers:
-        M = to_px @ A
         xy = np.asarray(poly.exterior.coords)[:-1]
-        flat = (np.linalg.inv(A)[:2, :2] @ xy.T).T + np.linalg.inv(A)[:2, 2]
-        out.append({"flat_m": np.round(flat, 9).tolist(),
-                    "to_px": np.round(M[:2], 9).tolist(),
-                    "polygon_px": np.round((M[:2, :2] @ flat.T).T + M[:2, 2], 3).tolist()})
+        A_inv = np.linalg.inv(A)
+        out.append({"flat_m": np.round((A_inv[:2, :2] @ xy.T).T + A_inv[:2, 2], 9).tolist(),
+                    "to_px": np.round((to_px @ A)[:2], 9).tolist(),
+                    "polygon_px": np.round(_pixels(xy, grasp_m), 3).tolist()})
     return tuple(out)
+
+
+def _pixels(xy, grasp_m: np.ndarray) -> np.ndarray:
+    """Image pixels of hanging-plane points (metres): G at ``_GRASP_PX``."""
+    return _GRASP_PX + _PX_PER_M * (np.asarray(xy) - grasp_m)
 
 
 def _edge_graph(borders: list, grasp_m: np.ndarray) -> EdgeGraph:
     """Node the visible borders and join their pieces into edges between junctions."""
-    def px(xy):
-        return _GRASP_PX + _PX_PER_M * (np.asarray(xy) - grasp_m)
-
-    lines = [shapely.LineString(px(np.asarray(s.coords))) for s, _ in borders]
+    lines = [shapely.LineString(_pixels(s.coords, grasp_m)) for s, _ in borders]
     # snap-rounded noding: a border cut where a front layer covers it ends on that
     # layer's border, which is split there (a T-junction)
     noded = shapely.get_parts(shapely.union_all(lines, grid_size=_GRID_PX))
@@ -363,7 +364,7 @@ def _edge_graph(borders: list, grasp_m: np.ndarray) -> EdgeGraph:
         for j in e.junctions:
             ends.setdefault(j, []).append(e.id)
     junctions = tuple(Junction(j, np.array(xy), tuple(ends[j])) for xy, j in ids.items())
-    return EdgeGraph(edges, junctions, px(grasp_m), (640, 480))
+    return EdgeGraph(edges, junctions, _pixels(grasp_m, grasp_m), (640, 480))
 
 
 def _random_fold(layers: list, grasp: np.ndarray, rng: np.random.Generator, *,
