@@ -187,6 +187,24 @@ def test_simulated_towels_are_read_from_their_graph_and_their_depth(sample):
         assert isinstance(row["topology_correct"], bool) and a.proposals
 
 
+def test_a_towel_whose_opposite_corner_is_folded_up_is_told_apart():
+    from garment_perception.bench.towel import lowest_is_opposite_corner
+
+    def read(sample):
+        folder = FIXTURES / sample
+        return (json.loads((folder / "meta.json").read_text()),
+                read_edge_graph(folder / "edge_graph.json"))
+
+    meta, truth = read("towel-corner-0000")
+    assert lowest_is_opposite_corner(meta, truth)
+    opposite = next(m for m in meta["landmarks"].values() if m["uv"] == [1.0, 0.0])
+    opposite["visible"] = False
+    assert not lowest_is_opposite_corner(meta, truth)
+    # regrasped by its lowest point, this towel hangs with that corner 17 px above
+    # the lowest point of its visible edges
+    assert not lowest_is_opposite_corner(*read("towel-regrasp-0003"))
+
+
 def test_cli_towel_prints_json_and_writes_the_picture(tmp_path):
     depth = tmp_path / "towel.png"
     cv2.imwrite(str(depth), _flat_towel())

@@ -32,8 +32,8 @@ from garment_perception.towel.topology import (
 )
 
 __all__ = ["sample_polylines", "edge_agreement", "run_edge_benchmark", "side_names",
-           "neighbour_corners", "score_towel", "run_towel_benchmark", "without_kinds",
-           "corner_held_towels", "score_scene"]
+           "neighbour_corners", "lowest_is_opposite_corner", "score_towel",
+           "run_towel_benchmark", "without_kinds", "corner_held_towels", "score_scene"]
 
 
 def sample_polylines(polylines, step: float = 2.0) -> np.ndarray:
@@ -157,6 +157,23 @@ def neighbour_corners(meta: dict) -> list:
             xyz = T[:3, :3] @ np.asarray(mark["xyz"]) + T[:3, 3]
             out.append((np.asarray(mark["pixel"]), xyz, bool(mark["visible"])))
     return out
+
+
+def lowest_is_opposite_corner(meta: dict, truth: EdgeGraph, *,
+                              within: float = 10.0) -> bool:
+    """Tell whether a simulated towel hangs as the report assumes.
+
+    The report takes the lowest point of a towel held by a corner to be the opposite
+    corner. In a physical simulation it need not be: that corner may be folded up
+    behind the towel, or a fold may hang lower. True when the opposite corner is in view
+    and within ``within`` pixels of the lowest point of the true visible edges.
+    """
+    ug, vg = meta["steps"][-1]["uv"]
+    opposite = next(m for m in meta["landmarks"].values() if m["uv"] == [1 - ug, 1 - vg])
+    points = np.vstack([e.polyline for e in truth.edges])
+    lowest = points[np.argmax(points[:, 1])]
+    return bool(opposite["visible"]) and \
+        float(np.hypot(*(lowest - np.asarray(opposite["pixel"])))) <= within
 
 
 class _TruthLabels:
@@ -301,8 +318,9 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
     dict
         Those of :func:`score_topology`, and ``corner_errors_px`` /
         ``corner_errors_m`` (each true visible neighbour corner to the nearest found
-        one), ``grasp_success`` (the first proposal within ``reach_m`` of a true
-        neighbouring corner, in 3D), ``proposal_kind``, ``grasp_any`` (some proposal
+        one), ``lowest_is_corner`` (:func:`lowest_is_opposite_corner`),
+        ``grasp_success`` (the first proposal within ``reach_m`` of a true neighbouring
+        corner, in 3D), ``proposal_kind``, ``grasp_any`` (some proposal
         within ``reach_m``: what a perfect ranking of the proposals would reach) and
         ``neighbour_visible`` (a neighbouring corner in view).
     """
@@ -325,7 +343,8 @@ def score_towel(analysis, truth, meta: dict, depth_m, *, tolerance: float = 5.0,
             else _point(proposal.pixel, depth_m, K, None)
         hits.append(p3 is not None and min(
             float(np.linalg.norm(p3 - xyz)) for _, xyz, _ in truth_corners) <= reach_m)
-    return {**row, "corner_errors_px": err_px, "corner_errors_m": err_m,
+    return {**row, "lowest_is_corner": lowest_is_opposite_corner(meta, truth),
+            "corner_errors_px": err_px, "corner_errors_m": err_m,
             "grasp_success": bool(hits and hits[0]),
             "proposal_kind": analysis.proposals[0].kind if analysis.proposals else None,
             "grasp_any": any(hits),
@@ -407,7 +426,10 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         ``n``, ``topology_correct`` (count), ``topology_rate``,
         ``topology_correct_matched`` (count, chains named by their points on a true
         edge), ``ties``,
-        ``strict_correct``, ``grasp_chain_rate``, ``corner_error_px`` and
+        ``strict_correct``, ``lowest_is_corner`` and ``topology_correct_lowest_is_corner``
+        (counts: the towels that hang as the report assumes, and of those the ones with
+        the sides at the lowest point right; None without depth images),
+        ``grasp_chain_rate``, ``corner_error_px`` and
         ``corner_error_cm`` (medians), ``corners_found`` (share of visible true
         neighbour corners within 15 px of a found one), ``grasp_success_rate``,
         ``grasp_success_by_kind``, ``grasp_any_rate`` (some proposal within 5 cm),
@@ -476,6 +498,10 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "topology_correct_matched": sum(r["topology_correct_matched"] for r in rows),
         "ties": sum(r["ties"] > 0 for r in rows),
         "strict_correct": sum(r["strict_correct"] for r in rows),
+        "lowest_is_corner": sum(r["lowest_is_corner"] for r in scored) if scored else None,
+        "topology_correct_lowest_is_corner": sum(r["topology_correct"] for r in scored
+                                                 if r["lowest_is_corner"])
+        if scored else None,
         "grasp_chain_rate": sum(r["grasp_chains_correct"] for r in rows) / chains
         if chains else 0.0,
         "corner_error_px": float(np.median(px)) if px else None,

@@ -129,8 +129,12 @@ def bench_towel(
          f"found); first grasp within 5 cm {100 * r['grasp_success_rate']:.1f}% ({kinds}; "
          f"some proposal within 5 cm {100 * r['grasp_any_rate']:.1f}%, a neighbour in "
          f"view {100 * r['neighbour_visible_rate']:.1f}%)")
+    premise = "" if r["lowest_is_corner"] is None else \
+        (f" (of the {r['lowest_is_corner']} whose lowest point is the opposite corner, "
+         f"{r['topology_correct_lowest_is_corner']})")
     console.print(f"{r['n']} towels from {source}: sides at the lowest point right "
-                  f"{r['topology_correct']}/{r['n']} ({r['ties']} ties), all chains at G "
+                  f"{r['topology_correct']}/{r['n']}{premise} ({r['ties']} ties), "
+                  "all chains at G "
                   f"and L right {r['strict_correct']}/{r['n']}, chains at G "
                   f"{100 * r['grasp_chain_rate']:.1f}%; {grasps}; "
                   f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms); "
