@@ -120,3 +120,33 @@ def test_the_arrangement_score_reads_which_half_each_layer_is_on():
         flips += 1
     assert flips >= 5
     assert score_arrangement(t, {**towel.meta(), "pieces": []}) is None
+
+
+def test_a_fold_read_as_the_upper_side_is_right_only_in_the_report_s_reading():
+    from dataclasses import replace
+
+    from garment_perception.bench.towel import score_topology
+    from garment_perception.towel.topology import SIDE_AT_GRASP, UPPER
+
+    for seed in range(60):
+        towel = layered_towel(np.random.default_rng([9, seed]), folds=1)
+        t = analyse_edge_graph(without_kinds(towel.graph)).topology
+        names = side_names(towel.meta())
+        row = score_topology(t, towel.graph, names)
+        folds_at_g = [c for c in t.chains_at_grasp
+                      if {towel.graph.edge(e).kind for e in c.edges} == {"fold"}]
+        if row["strict_correct"] and folds_at_g:
+            break
+    else:
+        pytest.fail("no folded towel read right with a fold at the grasp point")
+    assert row["edges_correct"]
+
+    def read_as(name):
+        sides = {**t.best.edge_sides, **{e: name for e in folds_at_g[0].edges}}
+        best = replace(t.best, edge_sides=sides)
+        return score_topology(replace(t, configurations=(best, *t.configurations[1:])),
+                              towel.graph, names)
+
+    as_upper, as_side = read_as(UPPER), read_as(SIDE_AT_GRASP)
+    assert not as_upper["strict_correct"] and as_upper["edges_correct"]
+    assert not as_side["strict_correct"] and not as_side["edges_correct"]

@@ -307,6 +307,17 @@ def test_bench_towel_from_graphs_writes_the_issue_s_keys(tmp_path, kinds):
         [s for s in b["skipped"] if s["reason"] == "not held by a corner"])
 
 
+def test_bench_towel_times_each_frame_by_its_fastest_pass_beside_an_opencv_baseline():
+    from garment_perception.bench.towel import run_towel_benchmark
+
+    once = run_towel_benchmark(FIXTURES)
+    twice = run_towel_benchmark(FIXTURES, repeat=2)
+    assert once["per_towel"] == twice["per_towel"]  # the answers do not change
+    assert twice["repeat"] == 2 and twice["baseline_ms_per_frame"] > 0
+    assert twice["ratio_to_baseline"] > 0
+    assert run_towel_benchmark(FIXTURES, from_graph=True)["ratio_to_baseline"] is None
+
+
 def test_a_corner_of_cloth_measures_a_right_angle_in_3d_on_a_tilted_towel():
     from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
     from garment_perception.towel.grasp import corner_angle_3d

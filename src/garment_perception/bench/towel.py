@@ -11,9 +11,12 @@ measured stage by stage.
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
+import cv2
 import numpy as np
 import shapely
 from scipy.spatial import cKDTree
@@ -32,8 +35,9 @@ from garment_perception.towel.topology import (
 )
 
 __all__ = ["sample_polylines", "edge_agreement", "run_edge_benchmark", "side_names",
-           "neighbour_corners", "lowest_is_opposite_corner", "score_towel",
-           "run_towel_benchmark", "without_kinds", "corner_held_towels", "score_scene"]
+           "neighbour_corners", "lowest_is_opposite_corner", "opencv_baseline_seconds",
+           "score_towel", "run_towel_benchmark", "without_kinds", "corner_held_towels",
+           "score_scene"]
 
 
 def sample_polylines(polylines, step: float = 2.0) -> np.ndarray:
@@ -230,7 +234,10 @@ def score_topology(topology, truth, names: dict, *, tolerance: float = 5.0) -> d
         side), ``topology_correct_matched`` (the same with each chain named by its
         points on a true edge, :class:`_TruthLabels`), ``grasp_chains`` /
         ``grasp_chains_correct`` (chains at the grasp point named right: upper, side at
-        the grasp point or fold), ``strict_correct`` (both), ``ties`` and ``layers``.
+        the grasp point or fold), ``strict_correct`` (both), ``edges_correct`` (both,
+        a chain at G read as the upper side counting as right when it is a fold: the
+        report's own reading, "E3 corresponds to the upper edge of the towel or to an
+        edge created by a fold close to it"), ``ties`` and ``layers``.
     """
     labels = _TruthLabels(truth, names, tolerance)
     best = topology.best.edge_sides
@@ -238,12 +245,17 @@ def score_topology(topology, truth, names: dict, *, tolerance: float = 5.0) -> d
     at_lowest = [labels.chain(topology.graph, c) == best.get(c.edges[0]) for c in outer]
     on_edges = [labels.chain(topology.graph, c, matched=True) == best.get(c.edges[0])
                 for c in outer]
-    at_grasp = [labels.chain(topology.graph, c) == best.get(c.edges[0])
+    at_grasp = [(labels.chain(topology.graph, c), best.get(c.edges[0]))
                 for c in topology.chains_at_grasp]
-    return {"topology_correct": bool(outer) and all(at_lowest),
+    right = [true == named for true, named in at_grasp]
+    upper_or_fold = [true == named or (named == UPPER and true == FOLD)
+                     for true, named in at_grasp]
+    sides_at_lowest = bool(outer) and all(at_lowest)
+    return {"topology_correct": sides_at_lowest,
             "topology_correct_matched": bool(outer) and all(on_edges),
-            "grasp_chains": len(at_grasp), "grasp_chains_correct": int(sum(at_grasp)),
-            "strict_correct": bool(outer) and all(at_lowest) and all(at_grasp),
+            "grasp_chains": len(right), "grasp_chains_correct": int(sum(right)),
+            "strict_correct": sides_at_lowest and all(right),
+            "edges_correct": sides_at_lowest and all(upper_or_fold),
             "ties": topology.ties, "layers": len(topology.layers)}
 
 
@@ -397,9 +409,27 @@ def _share(rows: list, key: str) -> float | None:
     return sum(r[key] for r in rows) / len(rows) if rows else None
 
 
+def opencv_baseline_seconds(depth_m: np.ndarray) -> float:
+    """Time OpenCV's plain depth-edge pipeline on a frame, for speed ratios.
+
+    The classical start of the report's method in OpenCV alone: a 5 x 5 Gaussian blur of
+    the depth (float32, scaled to 8 bits over its valid range), Canny edges and the
+    probabilistic Hough transform (1 px, 1 degree, 20 votes, runs of 10 px, gaps of
+    3 px). The same frame always takes the same work, so its time measures the machine
+    as it was at that moment. O(H W) plus the Hough votes.
+    """
+    z = np.nan_to_num(np.asarray(depth_m, dtype=np.float32))
+    t0 = time.perf_counter()
+    blurred = cv2.GaussianBlur(z, (5, 5), 0)
+    image = cv2.normalize(blurred, None, 0, 255, cv2.NORM_MINMAX).astype(np.uint8)
+    edges = cv2.Canny(image, 20, 60)
+    cv2.HoughLinesP(edges, 1, np.pi / 180, 20, minLineLength=10, maxLineGap=3)
+    return time.perf_counter() - t0
+
+
 def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False,
                         with_kinds: bool = False, tolerance: float = 5.0,
-                        params=None) -> dict:
+                        params=None, repeat: int = 1) -> dict:
     """Run the whole towel analysis on a folder of simulated hanging towels.
 
     Parameters
@@ -419,6 +449,11 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     tolerance : float
         Pixels: a found edge takes the side of the true edge this close.
     params : TopologyParameters, optional
+    repeat : int, default 1
+        Passes over the set: each sample's time is its fastest run's (as ``timeit``
+        does: the slower runs measure the machine's other work; on a shared virtual
+        machine the first seconds of a run can take half as long again). The answers
+        are the same each time.
 
     Returns
     -------
@@ -426,7 +461,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         ``n``, ``topology_correct`` (count), ``topology_rate``,
         ``topology_correct_matched`` (count, chains named by their points on a true
         edge), ``ties``,
-        ``strict_correct``, ``lowest_is_corner`` and ``topology_correct_lowest_is_corner``
+        ``strict_correct``, ``edges_correct`` (:func:`score_topology`),
+        ``lowest_is_corner`` and ``topology_correct_lowest_is_corner``
         (counts: the towels that hang as the report assumes, and of those the ones with
         the sides at the lowest point right; None without depth images),
         ``grasp_chain_rate``, ``corner_error_px`` and
@@ -434,11 +470,15 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         neighbour corners within 15 px of a found one), ``grasp_success_rate``,
         ``grasp_success_by_kind``, ``grasp_any_rate`` (some proposal within 5 cm),
         ``neighbour_visible_rate`` (a neighbouring corner in view; these four over the
-        samples with a depth image, None without any), ``arrangement_scored`` and
-        ``arrangement_correct`` (only for sets whose layers are known:
-        :func:`score_arrangement`),
-        ``ms_per_frame`` (median), ``ms_per_stage``, ``per_towel``, ``skipped`` (not
-        held by a corner) and ``failures``.
+        samples with a depth image, None without any), ``arrangement_scored``,
+        ``arrangement_correct`` and ``configuration_correct`` (only for sets whose
+        layers are known: :func:`score_arrangement`, :func:`_arrangement_counts`),
+        ``ms_per_frame`` (median over the samples of each one's fastest run),
+        ``ms_per_stage``, ``baseline_ms_per_frame`` and ``ratio_to_baseline`` (from
+        depth: :func:`opencv_baseline_seconds` on the same frames, and the median of
+        each frame's analysis time over it, which stays put when the machine slows
+        down; None from graphs), ``repeat``, ``per_towel``, ``skipped`` (not held by a corner)
+        and ``failures``.
     """
     from garment_perception.imaging.depth import depth_to_metres
     from garment_perception.towel.analysis import analyse_edge_graph, analyse_towel
@@ -448,7 +488,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
                                                for p in samples):
         raise DatasetError(f"no depth images in {folder}: a set of edge graphs alone "
                            "is read with --from-graph")
-    rows, failures, skipped, timings = [], [], [], []
+    jobs, failures, skipped = [], [], []
     for sample in samples:
         try:
             meta = json.loads((sample / "meta.json").read_text(encoding="utf-8"))
@@ -465,19 +505,34 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
                     raise DatasetError("no depth camera in meta.json: this sample is an "
                                        "edge graph only (use --from-graph)")
                 exact = None
-                analysis = analyse_edge_graph(given, params=params)
+                run = partial(analyse_edge_graph, given, params=params)
             else:
                 K = np.asarray(meta["camera"]["K"], dtype=np.float64)
                 exact = depth_to_metres(read_image(sample / "depth_mm.png"))
                 if from_graph:
-                    analysis = analyse_edge_graph(given, depth=exact, K=K, params=params)
+                    run = partial(analyse_edge_graph, given, depth=exact, K=K, params=params)
                 else:
                     depth_m = exact if not noisy else \
                         depth_to_metres(read_image(sample / "depth_noisy_mm.png"))
-                    analysis = analyse_towel(depth_m, K, truth.grasp_pixel, params=params)
+                    run = partial(analyse_towel, depth_m, K, truth.grasp_pixel,
+                                  params=params)
+            frame = None if from_graph or exact is None else depth_m
+            jobs.append([sample, meta, truth, exact, run, run(), frame, float("inf")])
         except (GarmentPerceptionError, OSError, ValueError) as exc:
             failures.append({"sample": sample.name, "error": str(exc)})
-            continue
+    for n_pass in range(max(1, int(repeat))):  # keep each sample's fastest runs
+        for job in jobs:
+            if n_pass:
+                again = job[4]()
+                if again.seconds["total"] < job[5].seconds["total"]:
+                    job[5] = again
+            if job[6] is not None:
+                job[7] = min(job[7], opencv_baseline_seconds(job[6]))
+    rows, timings, ratios, baselines = [], [], [], []
+    for sample, meta, truth, exact, _, analysis, frame, baseline in jobs:
+        if frame is not None:
+            baselines.append(baseline)
+            ratios.append(analysis.seconds["total"] / baseline)
         row = score_towel(analysis, truth, meta, exact, tolerance=tolerance) \
             if exact is not None else \
             {**score_topology(analysis.topology, truth, side_names(meta), tolerance=tolerance),
@@ -492,12 +547,13 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     stages = list(timings[0]) if timings else []
     return {
         "n": n, "from_graph": from_graph, "noisy": noisy and not from_graph,
-        "with_kinds": with_kinds and from_graph,
+        "with_kinds": with_kinds and from_graph, "repeat": max(1, int(repeat)),
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
         "topology_correct_matched": sum(r["topology_correct_matched"] for r in rows),
         "ties": sum(r["ties"] > 0 for r in rows),
         "strict_correct": sum(r["strict_correct"] for r in rows),
+        "edges_correct": sum(r["edges_correct"] for r in rows),
         "lowest_is_corner": sum(r["lowest_is_corner"] for r in scored) if scored else None,
         "topology_correct_lowest_is_corner": sum(r["topology_correct"] for r in scored
                                                  if r["lowest_is_corner"])
@@ -517,15 +573,25 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "ms_per_frame": 1000 * float(np.median([t["total"] for t in timings]))
         if timings else 0.0,
         "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},
+        "baseline_ms_per_frame": 1000 * float(np.median(baselines)) if baselines else None,
+        "ratio_to_baseline": float(np.median(ratios)) if ratios else None,
         **_arrangement_counts(rows),
         "per_towel": rows, "skipped": skipped, "failures": failures,
     }
 
 
 def _arrangement_counts(rows: list) -> dict:
-    """``arrangement_scored`` and ``arrangement_correct`` where the layers are known."""
+    """``arrangement_scored``, ``arrangement_correct`` and ``configuration_correct``.
+
+    Only where the layers are known. ``configuration_correct`` is the report's "correct
+    topological connection of the layers and correspondence with the edges of the
+    towel": ``edges_correct``, and the arrangement right where one is scored.
+    """
     scored = [r["arrangement_correct"] for r in rows
               if r.get("arrangement_correct") is not None]
     if not any("arrangement_correct" in r for r in rows):
         return {}
-    return {"arrangement_scored": len(scored), "arrangement_correct": sum(scored)}
+    return {"arrangement_scored": len(scored), "arrangement_correct": sum(scored),
+            "configuration_correct": sum(r["edges_correct"]
+                                         and r["arrangement_correct"] is not False
+                                         for r in rows)}

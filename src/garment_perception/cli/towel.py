@@ -108,12 +108,15 @@ def bench_towel(
                                "sensor-noise model."),
     with_kinds: bool = typer.Option(False, "--with-kinds", help="With --from-graph, "
                                     "keep the graphs' hem and fold labels."),
+    repeat: int = typer.Option(3, "--repeat", min=1, help="Analyse each sample this "
+                               "many times and keep the fastest run's times."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
 ):
     """Topology, corners and grasp proposals against the simulator's ground truth."""
     from garment_perception.bench.towel import run_towel_benchmark
 
-    r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy, with_kinds=with_kinds)
+    r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy, with_kinds=with_kinds,
+                            repeat=repeat)
     source = ("edge graphs" + (" with hem and fold labels" if r["with_kinds"] else "")
               if from_graph else f"{'noisy' if noisy else 'exact'} depth")
     stages = ", ".join(f"{k} {v:.1f}" for k, v in r["ms_per_stage"].items() if k != "total")
@@ -122,22 +125,27 @@ def bench_towel(
     kinds = ", ".join(f"as {k} {hit}/{n}" for k, (n, hit) in
                       r["grasp_success_by_kind"].items())
     layers = f"; layers placed on their true halves {r['arrangement_correct']}/" \
-        f"{r['arrangement_scored']}" if "arrangement_scored" in r else ""
+        f"{r['arrangement_scored']}; whole configuration right (the report's reading) " \
+        f"{r['configuration_correct']}/{r['n']}" if "arrangement_scored" in r else ""
     grasps = f"no depth images: corners and grasps not scored{layers}" \
         if r["grasp_success_rate"] is None else \
         (f"corner error {err} ({100 * r['corners_found']:.0f}% of visible neighbours "
          f"found); first grasp within 5 cm {100 * r['grasp_success_rate']:.1f}% ({kinds}; "
          f"some proposal within 5 cm {100 * r['grasp_any_rate']:.1f}%, a neighbour in "
          f"view {100 * r['neighbour_visible_rate']:.1f}%)")
+    baseline = "" if r["ratio_to_baseline"] is None else \
+        (f"; {r['ratio_to_baseline']:.1f} times OpenCV's blur, Canny and Hough on the frame, "
+         f"{r['baseline_ms_per_frame']:.2f} ms")
     premise = "" if r["lowest_is_corner"] is None else \
         (f" (of the {r['lowest_is_corner']} whose lowest point is the opposite corner, "
          f"{r['topology_correct_lowest_is_corner']})")
     console.print(f"{r['n']} towels from {source}: sides at the lowest point right "
                   f"{r['topology_correct']}/{r['n']}{premise} ({r['ties']} ties), "
                   "all chains at G "
-                  f"and L right {r['strict_correct']}/{r['n']}, chains at G "
+                  f"and L right {r['strict_correct']}/{r['n']} ({r['edges_correct']} "
+                  "with a fold read as the upper side allowed), chains at G "
                   f"{100 * r['grasp_chain_rate']:.1f}%; {grasps}; "
-                  f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms); "
+                  f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms{baseline}); "
                   f"{len(r['skipped'])} skipped, {len(r['failures'])} failed",
                   highlight=False)
     for f in r["failures"]:
