@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -427,6 +427,29 @@ def opencv_baseline_seconds(depth_m: np.ndarray) -> float:
     return time.perf_counter() - t0
 
 
+@dataclass
+class _Job:
+    """One sample of :func:`run_towel_benchmark`: its inputs and its fastest runs."""
+
+    name: str
+    meta: dict
+    truth: EdgeGraph
+    exact: np.ndarray | None
+    run: object  # () -> TowelAnalysis
+    frame: np.ndarray | None  # the depth analysed, for the OpenCV baseline
+    analysis: object  # the fastest TowelAnalysis so far
+    baseline: float = float("inf")
+
+    def time(self, *, again: bool) -> None:
+        """Run the analysis again if ``again`` (keeping the faster), then the baseline."""
+        if again:
+            analysis = self.run()
+            if analysis.seconds["total"] < self.analysis.seconds["total"]:
+                self.analysis = analysis
+        if self.frame is not None:
+            self.baseline = min(self.baseline, opencv_baseline_seconds(self.frame))
+
+
 def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False,
                         with_kinds: bool = False, tolerance: float = 5.0,
                         params=None, repeat: int = 1) -> dict:
@@ -517,27 +540,24 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
                     run = partial(analyse_towel, depth_m, K, truth.grasp_pixel,
                                   params=params)
             frame = None if from_graph or exact is None else depth_m
-            jobs.append([sample, meta, truth, exact, run, run(), frame, float("inf")])
+            jobs.append(_Job(sample.name, meta, truth, exact, run, frame, run()))
         except (GarmentPerceptionError, OSError, ValueError) as exc:
             failures.append({"sample": sample.name, "error": str(exc)})
-    for n_pass in range(max(1, int(repeat))):  # keep each sample's fastest runs
+    for n_pass in range(max(1, int(repeat))):  # each sample's fastest runs are kept
         for job in jobs:
-            if n_pass:
-                again = job[4]()
-                if again.seconds["total"] < job[5].seconds["total"]:
-                    job[5] = again
-            if job[6] is not None:
-                job[7] = min(job[7], opencv_baseline_seconds(job[6]))
+            job.time(again=n_pass > 0)
     rows, timings, ratios, baselines = [], [], [], []
-    for sample, meta, truth, exact, _, analysis, frame, baseline in jobs:
-        if frame is not None:
-            baselines.append(baseline)
-            ratios.append(analysis.seconds["total"] / baseline)
-        row = score_towel(analysis, truth, meta, exact, tolerance=tolerance) \
-            if exact is not None else \
-            {**score_topology(analysis.topology, truth, side_names(meta), tolerance=tolerance),
-             "arrangement_correct": score_arrangement(analysis.topology, meta)}
-        rows.append({"sample": sample.name, **row})
+    for job in jobs:
+        analysis = job.analysis
+        if job.frame is not None:
+            baselines.append(job.baseline)
+            ratios.append(analysis.seconds["total"] / job.baseline)
+        row = score_towel(analysis, job.truth, job.meta, job.exact, tolerance=tolerance) \
+            if job.exact is not None else \
+            {**score_topology(analysis.topology, job.truth, side_names(job.meta),
+                              tolerance=tolerance),
+             "arrangement_correct": score_arrangement(analysis.topology, job.meta)}
+        rows.append({"sample": job.name, **row})
         timings.append(analysis.seconds)
     n = len(rows)
     scored = [r for r in rows if "grasp_success" in r]  # those with a depth image

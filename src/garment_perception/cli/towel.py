@@ -108,8 +108,8 @@ def bench_towel(
                                "sensor-noise model."),
     with_kinds: bool = typer.Option(False, "--with-kinds", help="With --from-graph, "
                                     "keep the graphs' hem and fold labels."),
-    repeat: int = typer.Option(3, "--repeat", min=1, help="Analyse each sample this "
-                               "many times and keep the fastest run's times."),
+    repeat: int = typer.Option(3, "--repeat", min=1, help="Passes over the set: each "
+                               "frame is timed by its fastest run."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
 ):
     """Topology, corners and grasp proposals against the simulator's ground truth."""
