@@ -162,3 +162,15 @@ def test_clean_mask_is_the_same_wherever_the_object_lies_in_the_frame(radius, wh
     frame[y:y + 50, x:x + 70] = blob
     got = clean_mask(frame, radius=radius)
     assert got.sum() == alone.sum() and np.array_equal(got[y:y + 50, x:x + 70], alone)
+
+
+def test_holes_are_filled_as_scipy_fills_them():
+    from garment_perception.imaging.masks import fill_holes
+
+    rng = np.random.default_rng(11)
+    for _ in range(300):  # speckle of every density: holes in holes, holes on the border
+        h, w = rng.integers(1, 40, 2)
+        m = rng.random((h, w)) < rng.uniform(0.2, 0.95)
+        assert np.array_equal(fill_holes(m), ndimage.binary_fill_holes(m))
+    with pytest.raises(BadImageError, match="2-D"):
+        fill_holes(np.zeros((2, 2, 2), bool))

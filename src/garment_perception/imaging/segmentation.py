@@ -12,11 +12,15 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
-from scipy import ndimage
 
 from garment_perception.errors import BadImageError, EmptyMaskError
 from garment_perception.geometry import Contour
-from garment_perception.imaging.masks import binary_mask, bounding_slices, select_component
+from garment_perception.imaging.masks import (
+    binary_mask,
+    bounding_slices,
+    fill_holes,
+    select_component,
+)
 from garment_perception.imaging.tracing import trace_contour
 
 __all__ = ["segment_image", "grabcut_mask", "rgbd_mask", "clean_mask", "garment_outline"]
@@ -278,7 +282,7 @@ def clean_mask(mask, *, radius: int = 2, blobs: str = "largest",
     # full box is a full mask, as select_component says)
     kept[box] = select_component(crop, blobs=blobs, min_area=min_area)
     inner = bounding_slices(kept)
-    kept[inner] = ndimage.binary_fill_holes(kept[inner])
+    kept[inner] = fill_holes(kept[inner])
     return kept
 
 
