@@ -197,3 +197,23 @@ def test_a_side_that_goes_behind_a_fold_far_below_the_grasp_point_is_not_extende
     anyway = towel_topology(g, params=TopologyParameters(extend_reach=None))
     right = next(c for c in anyway.chains_at_lowest if c.side == "right")
     assert right.end == anyway.grasp
+
+
+def test_a_chain_running_up_from_l_along_the_diagonal_is_a_fold_not_a_side():
+    from garment_perception.towel.topology import TopologyParameters
+
+    # the side L-N2 is hidden; a crease runs up from L within 2 degrees of the diagonal
+    G, N1, L, N2, P = [100, 0], [40, 60], [110, 200], [200, 150], [108, 100]
+    sides = [[G, N1], [N1, L], [L, P], [G, N2]]
+    g = _graph_from_polylines([np.array(s, float) for s in sides], 2.0, G)
+    key = lambda a, b: frozenset((tuple(a), tuple(b)))  # noqa: E731
+    crease = towel_topology(g, params=TopologyParameters(side_angle=0.0))
+    assert _names(crease)[key(L, P)] != FOLD  # read as the outline, as it is outermost
+    t = towel_topology(g, params=TopologyParameters(side_angle=5.0))
+    assert _names(t)[key(L, P)] == FOLD
+    assert _names(t)[key(N1, L)] in (LOWER, SIDE_AT_LOWEST)
+    assert [c.outer for c in t.chains_at_lowest].count(True) == 1
+    # a lone chain at L is its side, however it runs
+    lone = _graph_from_polylines([np.array(s, float) for s in ([G, P], [P, L])], 2.0, G)
+    assert any(c.outer for c in towel_topology(
+        lone, params=TopologyParameters(side_angle=5.0)).chains_at_lowest)

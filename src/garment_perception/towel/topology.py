@@ -143,6 +143,17 @@ class TopologyParameters:
         with no ties against 15).
     corner_angle : float, default 35
         Degrees: two edges meeting at a smaller turn are one side, not a corner.
+    side_angle : float, default 20
+        Degrees: a chain that leaves the lowest point closer than this to the diagonal
+        is no side of the towel but a fold (unless every chain there does). Hanging by
+        a corner, a rectangle's sides leave the opposite corner inclined to the
+        diagonal (by at least 26.6 degrees for an aspect of 2 or less), while the folds
+        of a hanging towel run down along it: the report's vertical edges, within the
+        same 20 degrees as its direction categories
+        (:func:`~garment_perception.towel.graph.direction_category`). On the two
+        development sets (101 towels, sides at L from the graph / with labels / exact
+        / noisy depth) 0 gave 74 / 79 / 60 / 65, 10 gave 76 / 82 / 67 / 70, 20 gave
+        76 / 82 / 68 / 71, and 10 to 40 all lie within 5 of these in total.
     layer_corners : {4, 5, 6}, default 5
         The most corners a layer may have
         (:func:`~garment_perception.towel.layers.decompose_layers`: 4, the report's
@@ -166,6 +177,7 @@ class TopologyParameters:
     aim: float = 25.0
     extend_reach: float | None = 60.0
     corner_angle: float = 35.0
+    side_angle: float = 20.0
     layer_corners: int = 5
     reach: float = 30.0
     weights: dict = field(default_factory=lambda: {
@@ -435,12 +447,14 @@ def length_indicator(lengths: np.ndarray, names: np.ndarray) -> np.ndarray:
 
 def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
             grasp_xy: np.ndarray, reach: float, corner_angle: float,
-            labelled_folds: frozenset = frozenset()) -> tuple:
+            labelled_folds: frozenset = frozenset(), side_angle: float = 0.0) -> tuple:
     """Return the chains leaving junction ``start`` (G or L).
 
     ``diagonal`` is the unit vector from G to L. Outermost = the smallest and largest
     signed angle to the diagonal's direction away from ``start``, of the chains without
-    an edge in ``labelled_folds`` (a fold is not the towel's outline). At G a chain's side is
+    an edge in ``labelled_folds`` (a fold is not the towel's outline) and, at L, not
+    within ``side_angle`` radians of the diagonal unless all are
+    (:attr:`TopologyParameters.side_angle`). At G a chain's side is
     that of its far end seen along G -> L. At L a chain is read as the towel side it
     starts: its side and angle are those of its first stretch, its length that of the
     side walked from L until it turns (:func:`walk_side`), which runs on through the
@@ -473,6 +487,8 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
                       angle))
     found.sort()
     hems = [i for i, f in enumerate(found) if not set(f[2]) & labelled_folds]
+    inclined = [i for i in hems if at_grasp or found[i][5] >= side_angle]
+    hems = inclined or hems  # when every chain runs along the diagonal, the outermost
     outer = {hems[0], hems[-1]} if hems else set()
     return tuple(Chain(start, end, edges, length, side, angle, i in outer)
                  for i, (signed, end, edges, length, side, angle) in enumerate(found))
@@ -631,7 +647,8 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     diag = diag / np.hypot(*diag)
     G = g.junction(grasp).xy
     chains_g = _chains(g, links, grasp, diag, G, p.reach, p.corner_angle, known)
-    chains_l = _chains(g, links, lowest.id, diag, G, p.reach, p.corner_angle, known)
+    chains_l = _chains(g, links, lowest.id, diag, G, p.reach, p.corner_angle, known,
+                       np.radians(p.side_angle))
     apart = []
     for a, b in opposite_sides(layers, axes, grasp):
         ca = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[a].edges)]
