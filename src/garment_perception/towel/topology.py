@@ -21,7 +21,10 @@ Rules (hard, report 3.3.2):
 - :func:`opposite_sides` -- two layers hanging from the grasp point that are neighbours
   in the hanging towel across a folding axis lie on opposite halves;
 - :func:`known_folds` -- an edge the graph labels as a fold is a fold (when the graph
-  says; the depth front end does not).
+  says; the depth front end does not);
+- beyond the report, a chain leaving ``L`` along the diagonal is a fold, not a side
+  (:attr:`TopologyParameters.side_angle`: a rectangle's sides leave the opposite corner
+  inclined to the diagonal; a hanging towel's folds run down along it).
 
 Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
 
