@@ -455,10 +455,10 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
 
     ``diagonal`` is the unit vector from G to L. Outermost = the smallest and largest
     signed angle to the diagonal's direction away from ``start``, of the chains without
-    an edge in ``labelled_folds`` (a fold is not the towel's outline) and, at L, not
-    within ``side_angle`` radians of the diagonal unless all are
-    (:attr:`TopologyParameters.side_angle`). At G a chain's side is
-    that of its far end seen along G -> L. At L a chain is read as the towel side it
+    an edge in ``labelled_folds`` (a fold is not the towel's outline) and not within
+    ``side_angle`` radians of the diagonal unless all are (given at L:
+    :attr:`TopologyParameters.side_angle`). At G a chain's side is that of its far end
+    seen along G -> L. At L a chain is read as the towel side it
     starts: its side and angle are those of its first stretch, its length that of the
     side walked from L until it turns (:func:`walk_side`), which runs on through the
     junctions where folds touch it. (The angle of the walked side's chord instead was
@@ -490,7 +490,7 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
                       angle))
     found.sort()
     hems = [i for i, f in enumerate(found) if not set(f[2]) & labelled_folds]
-    inclined = [i for i in hems if at_grasp or found[i][5] >= side_angle]
+    inclined = [i for i in hems if found[i][5] >= side_angle]
     hems = inclined or hems  # when every chain runs along the diagonal, the outermost
     outer = {hems[0], hems[-1]} if hems else set()
     return tuple(Chain(start, end, edges, length, side, angle, i in outer)
