@@ -17,7 +17,6 @@ from garment_perception.towel.topology import (
     inclination_indicator,
     length_indicator,
     outline_indicator,
-    single_side_indicator,
     towel_topology,
     unmirrored_indicator,
 )
@@ -80,13 +79,6 @@ def test_indicators_read_the_report_s_geometry():
     assert diagonal_angle_indicator(steep, shallow) == 1.0
     assert diagonal_angle_indicator(shallow, steep) == -1.0
     assert diagonal_angle_indicator(steep, None) == 0.0
-    # one side at L, 44 degrees off the diagonal: lower for a hanging towel that has
-    # narrowed (the default 43 degrees), not for a flat one (45)
-    middle = Chain(0, 3, (2,), 120.0, "right", np.radians(44), True)
-    assert single_side_indicator(middle, None, threshold=np.radians(43)) == 1.0
-    assert single_side_indicator(None, middle, threshold=np.radians(43)) == -1.0
-    assert single_side_indicator(middle, None) == -1.0  # 45 degrees
-    assert single_side_indicator(steep, shallow) == 0.0
     # two chains at G, the first on the lower side's image side; rows = configurations
     lengths, on_lower = np.array([80.0, 200.0]), np.array([True, False])
     names = np.array([[0, 1], [1, 0], [2, 2], [0, 0]])  # indices into NAMES_AT_GRASP

@@ -32,8 +32,7 @@ Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
   side;
 - :func:`lowest_length_indicator` -- the shorter side at ``L`` is the lower side;
 - :func:`single_side_indicator` -- with one side visible at ``L``, it is the lower side
-  if it makes more than 45 degrees with the diagonal (43 by default: a hanging towel
-  narrows);
+  if it makes more than 45 degrees with the diagonal;
 - :func:`inclination_indicator` -- the shorter side at ``G`` and the shorter side at
   ``L`` incline the same way;
 - :func:`unmirrored_indicator` -- a chain from ``G`` hangs on its own half (it is not
@@ -158,16 +157,6 @@ class TopologyParameters:
         development sets (101 towels, sides at L from the graph / with labels / exact
         / noisy depth) 0 gave 74 / 79 / 60 / 65, 10 gave 76 / 82 / 67 / 70, 20 gave
         76 / 82 / 68 / 71, and 10 to 40 all lie within 5 of these in total.
-    single_side_angle : float, default 43
-        Degrees: with one side visible at the lowest point, it is read as the lower side
-        if it makes more than this with the diagonal
-        (:func:`single_side_indicator`). A flat rectangle's sides part at 45 degrees; a
-        hanging towel narrows, and where both sides show on the development towels the
-        lower side makes a median 52-54 degrees with the diagonal and the other 33-35
-        (graph, exact and noisy depth): 43 is halfway. On the two development sets
-        (sides at L from the graph / with labels / exact / noisy) 45 gave 76 / 82 /
-        68 / 71 of 101, 43 gave 77 / 84 / 69 / 72, 42 gave 78 / 85 / 68 / 72, 40 gave
-        77 / 84 / 69 / 71.
     layer_corners : {4, 5, 6}, default 5
         The most corners a layer may have
         (:func:`~garment_perception.towel.layers.decompose_layers`: 4, the report's
@@ -192,7 +181,6 @@ class TopologyParameters:
     extend_reach: float | None = 60.0
     corner_angle: float = 35.0
     side_angle: float = 20.0
-    single_side_angle: float = 43.0
     layer_corners: int = 5
     reach: float = 30.0
     weights: dict = field(default_factory=lambda: {
@@ -363,19 +351,16 @@ def diagonal_angle_indicator(lower: Chain, other: Chain) -> float:
     return float(np.sign(lower.angle - other.angle))
 
 
-def single_side_indicator(lower: Chain | None, other: Chain | None, *,
-                          threshold: float = np.pi / 4) -> float:
+def single_side_indicator(lower: Chain | None, other: Chain | None) -> float:
     """Score the one side visible at the lowest point by its angle to the diagonal.
 
-    +1 if it is read as lower and makes more than ``threshold`` radians with the diagonal
-    (or as the other side and less), else -1; 0 when both sides or neither are visible.
-    For a flat rectangle the lower side makes more than 45 degrees with the diagonal
-    and the other side less (:attr:`TopologyParameters.single_side_angle`).
+    +1 if it is read as lower and makes more than 45 degrees with the diagonal (or as
+    the other side and less), else -1; 0 when both sides or neither are visible.
     """
     seen = [c for c in (lower, other) if c is not None]
     if len(seen) != 1:
         return 0.0
-    steep = seen[0].angle > threshold
+    steep = seen[0].angle > np.pi / 4
     return 1.0 if steep == (seen[0] is lower) else -1.0
 
 
@@ -560,8 +545,7 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
         on_lower = np.array([c.side == lower_on for c in chains_g], dtype=bool)
         ind = {"diagonal_angle": diagonal_angle_indicator(lower, other),
                "lowest_length": lowest_length_indicator(lower, other),
-               "single_side": single_side_indicator(
-                   lower, other, threshold=np.radians(params.single_side_angle)),
+               "single_side": single_side_indicator(lower, other),
                "inclination": inclination_indicator(lengths, on_lower, names),
                "unmirrored": unmirrored_indicator(on_lower, names), **shared}
         ind = {k: np.broadcast_to(np.asarray(v, float), len(names)) for k, v in ind.items()}
