@@ -71,9 +71,10 @@ class GraspProposal:
     kind : str
         ``"corner"`` (a visible corner whose sides meet at a right angle),
         ``"candidate"`` (a sharp turn or an edge's end that is not confirmed by a right
-        angle: on the development towels the first proposal was right about 3 times in
-        4 as a corner and 1 in 5 as a candidate) or ``"nearest_point"`` (the visible
-        point nearest to a hidden corner).
+        angle: on 153 held-out simulated towels, exact and noisy depth, the first
+        proposal was within 5 cm of a neighbouring corner 58 % of the time as a corner
+        and 35 % as a candidate) or ``"nearest_point"`` (the visible point nearest to a
+        hidden corner).
     pixel : ndarray of shape (2,)
     point : ndarray of shape (3,) or None
         The camera-frame point in metres (x right, y down, z forward) when depth and
