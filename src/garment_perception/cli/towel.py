@@ -12,15 +12,15 @@ from garment_perception.cli.main import _one_line_errors, _write_json, app, benc
 from garment_perception.errors import BadImageError
 
 
-def _numbers(text: str | None, option: str, what: str):
-    """Read an option's comma-separated numbers; ``what`` ("X,Y in pixels") says how many."""
+def _numbers(text: str | None, option: str, count: int, what: str):
+    """Read an option's ``count`` comma-separated numbers (``what`` names them)."""
     if text is None:
         return None
     try:
         values = np.array([float(v) for v in text.split(",")], dtype=np.float64)
     except ValueError:
         values = np.array([])
-    if len(values) != what.split()[0].count(",") + 1:
+    if len(values) != count:
         raise BadImageError(f"{option} takes {what}, got {text!r}")
     return values
 
@@ -67,13 +67,14 @@ def towel_command(
         if grasp is not None:
             from dataclasses import replace
 
-            graph = replace(graph, grasp_pixel=_numbers(grasp, "--grasp", "X,Y in pixels"))
+            graph = replace(graph, grasp_pixel=_numbers(grasp, "--grasp", 2, "X,Y in pixels"))
         image, result = None, analyse_edge_graph(graph, K=K)
     else:
         image = np.load(depth) if depth.suffix == ".npy" else read_image(depth)
         towel = None if mask is None else _mask(read_image(mask))
-        result = analyse_towel(image, K, _numbers(grasp, "--grasp", "X,Y in pixels"),
-                               mask=towel, up=_numbers(up, "--up", "X,Y,Z in the camera frame"))
+        result = analyse_towel(image, K, _numbers(grasp, "--grasp", 2, "X,Y in pixels"),
+                               mask=towel,
+                               up=_numbers(up, "--up", 3, "X,Y,Z in the camera frame"))
     if json_out:
         print(json.dumps(result.to_dict(), indent=2))
     else:
