@@ -7,7 +7,7 @@ from garment_perception.bench.towel import edge_agreement, run_edge_benchmark
 from garment_perception.errors import InvalidDepthError
 from garment_perception.imaging import read_image
 from garment_perception.towel import read_edge_graph
-from garment_perception.towel.edges import detect_towel_edges, hough_segments
+from garment_perception.towel.edges import detect_towel_edges, hough_segments, piece_polyline
 
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "sim"
 
@@ -83,6 +83,44 @@ def test_the_benchmark_reads_a_folder_and_lists_failures(tmp_path):
     r = run_edge_benchmark(FIXTURES)
     assert r["n"] == 4 and {"recall", "precision", "ms_per_frame", "ms_per_stage"} <= set(r)
     assert [f["sample"] for f in r["failures"]] == ["hanging", "lowest-point-shorts-0003"]
+
+
+def _distance_to_polyline(points, polyline):
+    a, b = polyline[:-1], polyline[1:]
+    d = b - a
+    t = np.clip(np.einsum("pk,sk->ps", points, d) - np.einsum("sk,sk->s", a, d),
+                0, None) / np.einsum("sk,sk->s", d, d)
+    t = np.clip(t, 0, 1)
+    nearest = a[None] + t[..., None] * d[None]
+    return np.min(np.hypot(*(points[:, None] - nearest).transpose(2, 0, 1)), axis=1)
+
+
+def test_a_curved_piece_is_followed_within_the_tolerance_and_a_chord_is_not():
+    x = np.arange(0.0, 121.0)
+    arc = np.c_[x, np.round(40 - np.sqrt(160.0 ** 2 - (x - 60) ** 2) + 160)]  # sagitta 12
+    rng = np.random.default_rng(0)
+    pixels = rng.permutation(arc)  # the order of the pixels does not matter
+    line = piece_polyline(pixels, epsilon=2.0)
+    assert sorted(map(tuple, line[[0, -1]])) == sorted(map(tuple, arc[[0, -1]]))
+    assert _distance_to_polyline(arc, line).max() <= 2.5
+    chord = piece_polyline(pixels, epsilon=np.inf)
+    assert len(chord) == 2 and _distance_to_polyline(arc, chord).max() > 10
+
+
+def test_a_straight_piece_with_a_rounded_end_keeps_its_heading():
+    # a straight edge whose last few pixels bend away, as a thinned corner does
+    x = np.arange(0.0, 80.0)
+    pixels = np.c_[x, 0.5 * x]
+    pixels = np.vstack([pixels, [[80, 41], [81, 43], [81, 45]]])
+    line = piece_polyline(pixels)
+    if line[0, 0] > line[-1, 0]:
+        line = line[::-1]
+    heading = line[-1] - line[-2]  # at the rounded end
+    assert np.degrees(np.arctan2(heading[1], heading[0])) == pytest.approx(26.57, abs=3.0)
+    assert np.degrees(np.arctan2(*(line[-1] - line[-2])[::-1])) < 35
+    bent = piece_polyline(pixels, end_run=0.0)  # without the merge, the end turns
+    bent = bent[::-1] if bent[0, 0] > bent[-1, 0] else bent
+    assert np.degrees(np.arctan2(*(bent[-1] - bent[-2])[::-1])) > 45
 
 
 def test_hough_output_is_always_n_by_4():

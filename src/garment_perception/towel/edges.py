@@ -30,7 +30,8 @@ from garment_perception.towel.graph import (
 )
 from garment_perception.towel.junctions import link_edges
 
-__all__ = ["EdgeParameters", "EdgeDetection", "hough_segments", "depth_edge_pixels",
+__all__ = ["EdgeParameters", "EdgeDetection", "hough_segments", "piece_polyline",
+           "depth_edge_pixels",
            "segment_towel", "detect_towel_edges"]
 
 CATEGORIES = (VERTICAL, RIGHT, LEFT, HORIZONTAL)
@@ -52,6 +53,9 @@ class EdgeParameters:
         Pixels: shorter pieces are noise.
     join_distance : float
         Pixels, for :func:`~garment_perception.towel.junctions.link_edges`.
+    epsilon : float
+        Pixels: how far a piece's polyline may stray from its pixels
+        (:func:`piece_polyline`).
     """
 
     jump: float = 0.015
@@ -61,6 +65,7 @@ class EdgeParameters:
     max_gap: int = 3
     min_piece: int = 8
     join_distance: float = 8.0
+    epsilon: float = 2.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,6 +120,85 @@ def hough_segments(edge_pixels, *, threshold: int = 12, min_run: int = 10,
     if lines is None:
         return np.zeros((0, 4))
     return np.asarray(lines, dtype=np.float64).reshape(-1, 4)
+
+
+def piece_polyline(pixels, *, epsilon: float = 2.0, step: float = 4.0,
+                   end_run: float = 30.0) -> np.ndarray:
+    """Trace a piece of edge pixels of one direction category as a polyline.
+
+    The pixels of one category run one way (within the category's range of directions),
+    so their order along the piece's main direction is their order along the edge. They
+    are averaged across the edge in bins of ``step`` pixels along it (a thinned edge
+    has spurs and steps) and the resulting line is simplified by Douglas-Peucker
+    (:func:`cv2.approxPolyDP`) with tolerance ``epsilon`` pixels (the report's
+    polylines). With ``epsilon=np.inf``, the straight run between the piece's two
+    extreme pixels.
+
+    Parameters
+    ----------
+    pixels : array_like of shape (N, 2)
+        ``(x, y)`` of the piece's pixels, ``N >= 2``.
+    epsilon, step : float
+        Pixels.
+    end_run : float
+        Pixels: an end stretch shorter than this is merged into the next one when the
+        merged stretch still follows the pixels within ``2 * epsilon`` (the tolerance
+        and an end pixel's own offset). An end pixel lies
+        a pixel or two off the edge, where the thin outline rounds a corner; over a
+        short end stretch that offset would turn the edge's heading at its junction,
+        which the corner tests read 20 px along it (2 px over 30 px: under 4 degrees).
+
+    Returns
+    -------
+    ndarray of shape (K, 2), float64
+        From one end of the piece to the other, ``K >= 2``; the two ends are the
+        extreme pixels along the main direction.
+
+    Notes
+    -----
+    O(N log N).
+
+    Examples
+    --------
+    An arc of pixels bends, so its polyline keeps a middle vertex:
+
+    >>> x = np.arange(0, 61); y = np.round(0.01 * (x - 30) ** 2)
+    >>> piece_polyline(np.c_[x, y]).shape[0] > 2
+    True
+    >>> piece_polyline(np.c_[x, y], epsilon=np.inf).tolist()
+    [[0.0, 9.0], [60.0, 9.0]]
+    """
+    part = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+    centre = part.mean(axis=0)
+    _, _, vt = np.linalg.svd(part - centre, full_matrices=False)
+    t = (part - centre) @ vt[0]
+    ends = part[[np.argmin(t), np.argmax(t)]]
+    if not np.isfinite(epsilon) or t.max() - t.min() < 2 * step:
+        return ends
+    # mean point of each bin along the main direction, between the two extreme pixels
+    bins = np.floor((t - t.min()) / step).astype(np.int64)
+    counts = np.bincount(bins)
+    keep = counts > 0
+    mean = np.stack([np.bincount(bins, part[:, k])[keep] / counts[keep] for k in (0, 1)],
+                    axis=1)
+    line = np.vstack([ends[0], mean[1:-1], ends[1]])
+    simple = cv2.approxPolyDP(line.astype(np.float32).reshape(-1, 1, 2), float(epsilon),
+                              False).reshape(-1, 2).astype(np.float64)
+    at = [int(np.argmin(np.hypot(*(line - v).T))) for v in simple]  # vertices in `line`
+    for end, inward in ((0, 1), (-1, -1)):  # the head, then the tail
+        while len(at) > 2 \
+                and np.hypot(*(line[at[end]] - line[at[end + inward]])) < end_run \
+                and _straying(line, at[end], at[end + 2 * inward]) <= 2 * epsilon:
+            del at[end + inward]
+    return line[at]
+
+
+def _straying(line: np.ndarray, i: int, j: int) -> float:
+    """Largest distance of ``line[i..j]`` (either order) from the segment between them."""
+    i, j = sorted((i, j))
+    a, d = line[i], line[j] - line[i]
+    t = np.clip((line[i:j + 1] - a) @ d / max(d @ d, 1e-12), 0.0, 1.0)
+    return float(np.hypot(*(line[i:j + 1] - a - t[:, None] * d).T).max())
 
 
 def depth_edge_pixels(depth_m: np.ndarray, mask: np.ndarray, *, jump: float) -> np.ndarray:
@@ -258,11 +342,7 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
         for part in np.split(np.stack([cx, cy], axis=1)[order] + offset, starts[1:]):
             if len(part) < p.min_piece:
                 continue
-            # the piece's extent along its own main direction
-            centre = part.mean(axis=0)
-            _, _, vt = np.linalg.svd(part - centre, full_matrices=False)
-            t = (part - centre) @ vt[0]
-            pieces.append(np.array([part[np.argmin(t)], part[np.argmax(t)]]))
+            pieces.append(piece_polyline(part, epsilon=p.epsilon))
     graph = link_edges(pieces, join_distance=p.join_distance, tolerance=p.tolerance,
                        grasp_pixel=grasp_pixel)
     t4 = time.perf_counter()
