@@ -4,8 +4,11 @@ import cv2
 import numpy as np
 import pytest
 
+from garment_perception.sim import rectangle_mesh
+from garment_perception.sim.camera import XTION_K, Camera
 from garment_perception.sim.edge_graph import GRAPH_FORMAT, towel_edge_graph
 from garment_perception.sim.sample import landmark_table, render_scene, write_sample
+from garment_perception.sim.scene import Scene
 
 from tests.sim.scenes import folded_towel
 
@@ -37,14 +40,40 @@ def test_folded_towel_graph_has_the_fold_where_it_was_made():
     x_u1 = np.array(u1[0]["polyline"])[:, 0]
     assert np.allclose(x_u1, scene.camera.project(np.array([[0.0, 0.0, 0.99]]))[0][0, 0], atol=1)
     # the fold ends meet the hems: junctions of degree 3 (fold, hem below, hem in front)
+    # the fold ends meet the flap's hems in front; the hems of the layer behind run on
+    # under the flap, hidden (the camera sees the flap's triangles there)
     fold_ends = [j for j in graph["junctions"] if folds[0]["id"] in j["edges"]]
-    assert len(fold_ends) == 2 and all(j["degree"] == 3 for j in fold_ends)
+    assert len(fold_ends) == 2 and all(j["degree"] == 2 for j in fold_ends)
+    hidden = np.array([p for e in graph["edges"] if e["side"] in ("v0", "v1")
+                       for p in e["polyline"]])
+    assert not np.any((hidden[:, 0] > 325) & (hidden[:, 0] < 370)
+                      & (np.abs(hidden[:, 1] - 154) < 0.5))
+
+
+def test_a_fold_on_the_silhouette_seen_edge_on_is_traced():
+    # a towel wrapped 110 degrees either way round a post: its left and right outlines
+    # are where the cloth turns away, seen at a grazing angle (next to them the same
+    # cloth is centimetres nearer, which a depth test would read as an occluder)
+    rest, tri, uv = rectangle_mesh(0.5, 0.3, nx=24, ny=6)
+    a = (uv[:, 0] - 0.5) * np.radians(220)
+    v = np.c_[0.08 * np.sin(a), rest[:, 1] - 0.15, 1.0 - 0.08 * np.cos(a)]
+    scene = Scene(scenario="towel-corner", garment="towel", vertices=v, rest=rest,
+                  triangles=tri, uv=uv, panel=np.zeros(len(tri), np.int8),
+                  camera=Camera(XTION_K.copy(), np.eye(4)), landmarks={}, grippers={},
+                  params={"seed": 0})
+    graph = towel_edge_graph(scene, render_scene(scene))
+    folds = [e for e in graph["edges"] if e["kind"] == "fold"]
+    assert len(folds) == 2 and all(e["length_px"] > 150 for e in folds)
+    outline_x, _ = scene.camera.project(np.array([[-0.08, 0, 1.0], [0.08, 0, 1.0]]))
+    xs = sorted(np.mean(np.array(e["polyline"])[:, 0]) for e in folds)
+    assert np.allclose(xs, outline_x[:, 0], atol=1.5)
 
 
 def test_landmarks_know_what_is_hidden():
-    scene = folded_towel(fold_x=-0.05)  # the flap reaches past the left edge's inside
+    scene = folded_towel(fold_x=-0.05)  # the flap reaches past the left edge, in front
     table = landmark_table(scene, render_scene(scene))
-    assert table["corner_u0v0"]["visible"] and table["corner_u1v1"]["visible"]
+    assert table["corner_u1v0"]["visible"] and table["corner_u1v1"]["visible"]
+    assert not table["corner_u0v0"]["visible"] and not table["corner_u0v1"]["visible"]
     hidden = folded_towel(fold_x=0.1)
     # corner u1 now lies at x = 0, in front: visible; nothing is occluded at the u0 corners
     assert all(v["visible"] for v in landmark_table(hidden, render_scene(hidden)).values())
@@ -80,3 +109,16 @@ def test_write_sample_is_deterministic(tmp_path):
     write_sample(scene, tmp_path / "b", noise_seed=1)
     for name in ("depth_mm.png", "depth_noisy_mm.png", "rgb.png"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+
+
+def test_retracing_a_sample_gives_its_graph_again(tmp_path):
+    from garment_perception.errors import GarmentPerceptionError
+    from garment_perception.sim.sample import retrace_sample
+
+    write_sample(folded_towel(fold_x=0.1), tmp_path / "towel", noise_seed=3)
+    written = json.loads((tmp_path / "towel" / "edge_graph.json").read_text())
+    meta = json.loads((tmp_path / "towel" / "meta.json").read_text())
+    assert json.loads(json.dumps(retrace_sample(tmp_path / "towel"))) == written
+    assert json.loads((tmp_path / "towel" / "meta.json").read_text()) == meta
+    with pytest.raises(GarmentPerceptionError, match="not a towel sample"):
+        retrace_sample(tmp_path)

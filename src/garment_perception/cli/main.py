@@ -377,6 +377,31 @@ def simulate_dataset_command(
         raise typer.Exit(1)
 
 
+@simulate_app.command("retrace")
+@_one_line_errors
+def simulate_retrace_command(
+    data: Path = typer.Argument(..., help="A towel dataset folder (or one sample)."),
+):
+    """Trace the towel samples' edge graphs and landmark visibility again (no physics)."""
+    from garment_perception.sim.sample import retrace_sample
+
+    samples = [data] if (data / "gt.npz").is_file() else \
+        sorted(p for p in data.iterdir() if (p / "edge_graph.json").is_file())
+    if not samples:
+        raise GarmentPerceptionError(f"no towel samples (edge_graph.json) in {data}")
+    failed = 0
+    for sample in samples:
+        try:
+            retrace_sample(sample)
+        except (GarmentPerceptionError, ValueError, OSError) as exc:
+            failed += 1
+            err_console.print(f"failed {sample.name}: {escape(str(exc))}", highlight=False)
+    console.print(f"retraced {len(samples) - failed} of {len(samples)} towel samples in "
+                  f"{data}", highlight=False)
+    if failed:
+        raise typer.Exit(1)
+
+
 def _demo_folding(out: Path) -> None:
     """Fold each shipped unfolded outline along a seeded random line; detect the folds."""
     from garment_perception.bench.folding import fold_trials, outline_mask, score_axis

@@ -25,10 +25,9 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["GRAPH_FORMAT", "feature_edges", "towel_edge_graph", "draw_edge_graph"]
+__all__ = ["GRAPH_FORMAT", "feature_edges", "seen_on", "towel_edge_graph", "draw_edge_graph"]
 
 GRAPH_FORMAT = "garment-perception/towel-edge-graph/1"
-DEPTH_TOL = 0.006  # metres: an edge point counts as seen if nothing is this much in front
 JOIN_PX = 6.0  # ends closer than this (pixels) meet in one junction
 MIN_FOLD_M = 0.04  # shorter fold chains are wrinkles, not folds
 MIN_EDGE_PX = 8.0
@@ -90,20 +89,60 @@ def feature_edges(vertices, triangles, uv, eye):
     return np.array(edges, dtype=np.int64).reshape(-1, 2), labels
 
 
-def _visible(camera, rendering, points):
-    pix, z = camera.project(points)
+def seen_on(camera, rendering, points, own, *, radius: int = 1) -> np.ndarray:
+    """Whether the camera sees each point on one of the triangles it lies on.
+
+    A point of the mesh is in view when a pixel within ``radius`` pixels of its projection
+    shows one of its own triangles (a vertex at a corner is the tip of its triangles,
+    which may cover no pixel centre nearer than a pixel or two). Depth alone cannot
+    tell: where the cloth turns away from the camera (a fold on the silhouette, a hem
+    seen edge-on) the camera sees it at a grazing angle, and the pixel next to it shows
+    the same cloth centimetres nearer.
+
+    Parameters
+    ----------
+    camera : Camera
+    rendering : Rendering
+        Of the same mesh (its ``triangle`` map).
+    points : array_like of shape (N, 3)
+        World coordinates.
+    own : array_like of shape (N, k), int
+        The triangles each point lies on, padded with -1.
+    radius : int
+        Pixels.
+
+    Returns
+    -------
+    ndarray of shape (N,), bool
+
+    Notes
+    -----
+    O(N k radius^2).
+    """
+    pix, z = camera.project(np.asarray(points, dtype=np.float64))
     xi = np.rint(pix[:, 0]).astype(int)
     yi = np.rint(pix[:, 1]).astype(int)
-    h, w = rendering.depth.shape
+    h, w = rendering.triangle.shape
     ok = (xi >= 0) & (xi < w) & (yi >= 0) & (yi < h) & (z > 0)
-    depth = np.where(np.isfinite(rendering.depth), rendering.depth, np.inf)
-    padded = np.pad(depth, 1, constant_values=np.inf)
-    nearest = np.full(len(points), np.inf)
-    for dy in (0, 1, 2):
-        for dx in (0, 1, 2):
-            vals = padded[np.clip(yi + dy, 0, h + 1), np.clip(xi + dx, 0, w + 1)]
-            nearest = np.minimum(nearest, vals)
-    return ok & (nearest > z - DEPTH_TOL)
+    r = int(radius)
+    padded = np.pad(rendering.triangle, r, constant_values=-1)
+    offsets = range(2 * r + 1)
+    window = np.stack([padded[np.clip(yi + dy, 0, h + 2 * r - 1),
+                              np.clip(xi + dx, 0, w + 2 * r - 1)]
+                       for dy in offsets for dx in offsets], axis=1)
+    own = np.asarray(own, dtype=np.int64).reshape(len(window), -1)
+    hit = (window[:, :, None] == own[:, None, :]) & (own[:, None, :] >= 0)
+    return ok & hit.any(axis=(1, 2))
+
+
+def _edge_triangles(edges: np.ndarray, triangles) -> np.ndarray:
+    """Return the (one or two) triangles of each mesh edge, shape (E, 2), -1 padded."""
+    tri = np.asarray(triangles, dtype=np.int64)
+    out = np.full((len(edges), 2), -1, dtype=np.int64)
+    for k, (a, b) in enumerate(edges):
+        on = np.flatnonzero((tri == a).any(axis=1) & (tri == b).any(axis=1))[:2]
+        out[k, :len(on)] = on
+    return out
 
 
 def _chains(edges, labels):
@@ -170,7 +209,8 @@ def towel_edge_graph(scene, rendering, grippers=None) -> dict:
     edges, labels = feature_edges(v, scene.triangles, scene.uv, eye)
     if len(edges):
         a, b = v[edges[:, 0]], v[edges[:, 1]]
-        votes = sum(_visible(cam, rendering, a + t * (b - a)).astype(int)
+        own = _edge_triangles(edges, scene.triangles)
+        votes = sum(seen_on(cam, rendering, a + t * (b - a), own).astype(int)
                     for t in (0.25, 0.5, 0.75))
         keep = votes >= 2
         edges = edges[keep]

@@ -12,17 +12,17 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from types import SimpleNamespace
 
 import cv2
 import numpy as np
 
-from garment_perception.sim.camera import structured_light_noise
-from garment_perception.sim.edge_graph import draw_edge_graph, towel_edge_graph
+from garment_perception.sim.camera import Camera, structured_light_noise
+from garment_perception.sim.edge_graph import draw_edge_graph, seen_on, towel_edge_graph
 from garment_perception.sim.render import Rendering, depth_to_millimetres, render
 
-__all__ = ["render_scene", "landmark_table", "shade_rgb", "write_sample"]
+__all__ = ["render_scene", "landmark_table", "retrace_sample", "shade_rgb", "write_sample"]
 
-VISIBLE_TOL = 0.01  # a point is visible when nothing lies more than 1 cm in front of it
 
 
 def render_scene(scene) -> Rendering:
@@ -45,26 +45,30 @@ def landmark_table(scene, rendering: Rendering) -> dict:
     Returns
     -------
     dict of str to dict
-        ``{"uv", "xyz", "pixel", "visible"}`` per landmark; a landmark is visible when its
-        pixel is in the image and the rendered depth there is within 1 cm of its own.
+        ``{"uv", "xyz", "pixel", "visible"}`` per landmark; a landmark is visible when a
+        pixel within two of its projection shows one of the triangles at its vertex.
     """
     out = {}
     for name, vertex in scene.landmarks.items():
         point = scene.vertices[vertex]
         out[name] = {"vertex": int(vertex), "uv": scene.uv[vertex].tolist(),
-                     "xyz": point.tolist(), **_seen(scene.camera, rendering, point)}
+                     "xyz": point.tolist(),
+                     **_seen(scene.camera, rendering, point, vertex, scene.triangles)}
     return out
 
 
-def _seen(camera, rendering, point) -> dict:
+def _seen(camera, rendering, point, vertices, triangles) -> dict:
+    """Project a point; seen if one of its vertices' triangles shows there.
+
+    See :func:`~garment_perception.sim.edge_graph.seen_on`.
+    """
     pixel, z = camera.project(point[None])
     x, y = pixel[0]
     xi, yi = int(round(x)), int(round(y))
     inside = 0 <= xi < camera.width and 0 <= yi < camera.height and z[0] > 0
-    visible = False
-    if inside:
-        window = rendering.depth[max(0, yi - 1):yi + 2, max(0, xi - 1):xi + 2]
-        visible = bool(np.isfinite(window).any() and np.nanmin(window) > z[0] - VISIBLE_TOL)
+    tri = np.asarray(triangles)
+    own = np.flatnonzero(np.isin(tri, np.atleast_1d(vertices)).any(axis=1))
+    visible = bool(inside and seen_on(camera, rendering, point[None], own[None], radius=2)[0])
     return {"pixel": [float(x), float(y)], "in_image": bool(inside), "visible": visible}
 
 
@@ -165,7 +169,8 @@ def write_sample(scene, folder, *, noise_seed: int = 0, extra: dict | None = Non
     for name, held in scene.grippers.items():
         point = scene.vertices[held].mean(axis=0)
         grippers[name] = {"vertices": list(held), "uv": scene.uv[held].mean(0).tolist(),
-                          "xyz": point.tolist(), **_seen(cam, rendering, point)}
+                          "xyz": point.tolist(),
+                          **_seen(cam, rendering, point, held, scene.triangles)}
     graph = None
     if scene.garment == "towel" and scene.scenario.startswith("towel"):
         graph = towel_edge_graph(scene, rendering, grippers)
@@ -191,3 +196,57 @@ def write_sample(scene, folder, *, noise_seed: int = 0, extra: dict | None = Non
     (root / "meta.json").write_text(json.dumps(meta, indent=1))
     cv2.imwrite(str(root / "viz.png"), _viz(scene, rendering, noisy, landmarks, graph)[..., ::-1])
     return meta
+
+
+def retrace_sample(folder) -> dict:
+    """Trace a written towel sample's visible edges and landmarks again, from its mesh.
+
+    The cloth in ``gt.npz`` is rendered again (exact ray casting, the same image), and
+    ``edge_graph.json`` and the ``visible`` flags of the landmarks and grippers in
+    ``meta.json`` are written again with today's tracer. No physics is run. Samples
+    written before the visibility test read the rendered triangles
+    (:func:`~garment_perception.sim.edge_graph.seen_on`) missed the folds on the
+    silhouette, where the cloth is seen edge-on: this brings them up to date. The other
+    files (``viz.png`` too) are left as they are.
+
+    Parameters
+    ----------
+    folder : str or path-like
+        A towel sample written by :func:`write_sample`.
+
+    Returns
+    -------
+    dict
+        The new edge graph.
+
+    Raises
+    ------
+    GarmentPerceptionError
+        If the folder is not a towel sample, or its rendering no longer matches its
+        ground truth.
+    """
+    from garment_perception.errors import GarmentPerceptionError
+
+    root = Path(folder)
+    if not (root / "edge_graph.json").is_file() or not (root / "gt.npz").is_file():
+        raise GarmentPerceptionError(f"{root} is not a towel sample (no edge_graph.json "
+                                     "and gt.npz)")
+    gt = np.load(root / "gt.npz")
+    meta = json.loads((root / "meta.json").read_text())
+    cam = Camera(gt["K"], gt["camera_from_world"], width=int(meta["camera"]["width"]),
+                 height=int(meta["camera"]["height"]))
+    rendering = render(gt["vertices"], gt["triangles"], cam.K, width=cam.width,
+                       height=cam.height, camera_from_world=cam.camera_from_world)
+    if not np.array_equal(rendering.triangle, gt["triangle"]):
+        raise GarmentPerceptionError(f"{root}: the mesh no longer renders as its gt.npz")
+    scene = SimpleNamespace(camera=cam, vertices=gt["vertices"], triangles=gt["triangles"],
+                            uv=gt["vertex_uv"],
+                            landmarks={k: v["vertex"] for k, v in meta["landmarks"].items()})
+    meta["landmarks"] = landmark_table(scene, rendering)
+    for item in meta["grippers"].values():
+        point = np.asarray(item["xyz"], dtype=np.float64)
+        item.update(_seen(cam, rendering, point, item["vertices"], scene.triangles))
+    graph = towel_edge_graph(scene, rendering, meta["grippers"])
+    (root / "edge_graph.json").write_text(json.dumps(graph, indent=1))
+    (root / "meta.json").write_text(json.dumps(meta, indent=1))
+    return graph
