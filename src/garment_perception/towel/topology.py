@@ -144,8 +144,14 @@ class TopologyParameters:
         Chosen on the development towels (from the graph: sides at L 35 of 46 for any
         reach from 50 to 150 px, 34 without a limit; from noisy depth 28 against 24,
         with no ties against 15).
-    corner_angle : float, default 35
-        Degrees: two edges meeting at a smaller turn are one side, not a corner.
+    corner_angle : float, default 20
+        Degrees: two edges meeting at a smaller turn are one side, not a corner: the
+        report joins edges into one only within a direction category, whose tolerance
+        is 20 degrees. A looser walk runs on past a neighbouring corner along the fold
+        on the silhouette above it. On the development sets (sides at L summed over the
+        graph, the graph with labels, exact and noisy depth of seeds 1 and 5: 808
+        readings) 45, 35, 30, 25, 20, 15 and 10 gave 268, 290, 299, 306, 310, 310 and
+        308 (the layered development set: 46 of 50 at 35, 48 at 20).
     side_angle : float, default 20
         Degrees: a chain that leaves the lowest point closer than this to the diagonal
         is no side of the towel but a fold (unless every chain there does). Hanging by
@@ -179,7 +185,7 @@ class TopologyParameters:
     grasp_radius: float = 15.0
     aim: float = 25.0
     extend_reach: float | None = 60.0
-    corner_angle: float = 35.0
+    corner_angle: float = 20.0
     side_angle: float = 20.0
     layer_corners: int = 5
     reach: float = 30.0
