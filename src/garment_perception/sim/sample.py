@@ -24,7 +24,6 @@ from garment_perception.sim.render import Rendering, depth_to_millimetres, rende
 __all__ = ["render_scene", "landmark_table", "retrace_sample", "shade_rgb", "write_sample"]
 
 
-
 def render_scene(scene) -> Rendering:
     """Render a scene's cloth from its camera (exact ray casting)."""
     cam = scene.camera

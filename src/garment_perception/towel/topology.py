@@ -150,7 +150,7 @@ class TopologyParameters:
         is 20 degrees. A looser walk runs on past a neighbouring corner along the fold
         on the silhouette above it. On the development sets (sides at L summed over the
         graph, the graph with labels, exact and noisy depth of seeds 1 and 5: 808
-        readings) 45, 35, 30, 25, 20, 15 and 10 gave 268, 290, 299, 306, 310, 310 and
+        readings) 45, 35, 30, 25, 20, 15 and 10 gave 269, 290, 299, 306, 310, 310 and
         308 (the layered development set: 46 of 50 at 35, 48 at 20).
     side_angle : float, default 20
         Degrees: a chain that leaves the lowest point closer than this to the diagonal
