@@ -122,3 +122,26 @@ def test_retracing_a_sample_gives_its_graph_again(tmp_path):
     assert json.loads((tmp_path / "towel" / "meta.json").read_text()) == meta
     with pytest.raises(GarmentPerceptionError, match="not a towel sample"):
         retrace_sample(tmp_path)
+
+
+def test_garment_simulate_retrace_rewrites_a_dataset_and_refuses_other_folders(tmp_path):
+    import shutil
+
+    from typer.testing import CliRunner
+
+    from garment_perception.cli.main import app
+
+    from tests.cli_checks import one_line_error
+
+    write_sample(folded_towel(fold_x=0.1), tmp_path / "set" / "0000", noise_seed=3)
+    graph = tmp_path / "set" / "0000" / "edge_graph.json"
+    written = graph.read_text()
+    graph.write_text(written.replace('"kind": "fold"', '"kind": "hem"'))
+    shutil.copytree(tmp_path / "set" / "0000", tmp_path / "set" / "0001")
+    runner = CliRunner()
+    result = runner.invoke(app, ["simulate", "retrace", str(tmp_path / "set")])
+    assert result.exit_code == 0 and "retraced 2 of 2" in result.output
+    assert json.loads(graph.read_text()) == json.loads(written)
+    (tmp_path / "empty").mkdir()
+    assert "no towel samples" in one_line_error(
+        runner.invoke(app, ["simulate", "retrace", str(tmp_path / "empty")]))
