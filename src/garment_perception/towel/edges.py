@@ -31,8 +31,7 @@ from garment_perception.towel.graph import (
 from garment_perception.towel.junctions import link_edges
 
 __all__ = ["EdgeParameters", "EdgeDetection", "hough_segments", "piece_polyline",
-           "depth_edge_pixels",
-           "segment_towel", "detect_towel_edges"]
+           "depth_edge_pixels", "segment_towel", "detect_towel_edges"]
 
 CATEGORIES = (VERTICAL, RIGHT, LEFT, HORIZONTAL)
 
@@ -143,10 +142,10 @@ def piece_polyline(pixels, *, epsilon: float = 2.0, step: float = 4.0,
     end_run : float
         Pixels: an end stretch shorter than this is merged into the next one when the
         merged stretch still follows the pixels within ``2 * epsilon`` (the tolerance
-        and an end pixel's own offset). An end pixel lies
-        a pixel or two off the edge, where the thin outline rounds a corner; over a
-        short end stretch that offset would turn the edge's heading at its junction,
-        which the corner tests read 20 px along it (2 px over 30 px: under 4 degrees).
+        and an end pixel's own offset). An end pixel lies a pixel or two off the edge,
+        where the thin outline rounds a corner; over a short end stretch that offset
+        would turn the edge's heading at its junction, which the corner tests read
+        20 px along it (2 px over 30 px: under 4 degrees).
 
     Returns
     -------
@@ -156,7 +155,7 @@ def piece_polyline(pixels, *, epsilon: float = 2.0, step: float = 4.0,
 
     Notes
     -----
-    O(N log N).
+    O(N) for the bins, O(M^2) at worst for Douglas-Peucker over the M bins.
 
     Examples
     --------
