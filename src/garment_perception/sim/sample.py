@@ -56,6 +56,17 @@ def landmark_table(scene, rendering: Rendering) -> dict:
     return out
 
 
+def _gripper_table(scene, rendering) -> dict:
+    """Each gripper's held vertices, their mean uv and 3D point, pixel and visibility."""
+    out = {}
+    for name, held in scene.grippers.items():
+        point = scene.vertices[held].mean(axis=0)
+        out[name] = {"vertices": list(held), "uv": scene.uv[held].mean(0).tolist(),
+                     "xyz": point.tolist(),
+                     **_seen(scene.camera, rendering, point, held, scene.triangles)}
+    return out
+
+
 def _seen(camera, rendering, point, vertices, triangles) -> dict:
     """Project a point; seen if one of its vertices' triangles shows there.
 
@@ -164,12 +175,7 @@ def write_sample(scene, folder, *, noise_seed: int = 0, extra: dict | None = Non
     cam = scene.camera
     noisy = structured_light_noise(rendering.depth, cam.K, rng=rng)
     landmarks = landmark_table(scene, rendering)
-    grippers = {}
-    for name, held in scene.grippers.items():
-        point = scene.vertices[held].mean(axis=0)
-        grippers[name] = {"vertices": list(held), "uv": scene.uv[held].mean(0).tolist(),
-                          "xyz": point.tolist(),
-                          **_seen(cam, rendering, point, held, scene.triangles)}
+    grippers = _gripper_table(scene, rendering)
     graph = None
     if scene.garment == "towel" and scene.scenario.startswith("towel"):
         graph = towel_edge_graph(scene, rendering, grippers)
@@ -240,11 +246,10 @@ def retrace_sample(folder) -> dict:
         raise GarmentPerceptionError(f"{root}: the mesh no longer renders as its gt.npz")
     scene = SimpleNamespace(camera=cam, vertices=gt["vertices"], triangles=gt["triangles"],
                             uv=gt["vertex_uv"],
-                            landmarks={k: v["vertex"] for k, v in meta["landmarks"].items()})
+                            landmarks={k: v["vertex"] for k, v in meta["landmarks"].items()},
+                            grippers={k: v["vertices"] for k, v in meta["grippers"].items()})
     meta["landmarks"] = landmark_table(scene, rendering)
-    for item in meta["grippers"].values():
-        point = np.asarray(item["xyz"], dtype=np.float64)
-        item.update(_seen(cam, rendering, point, item["vertices"], scene.triangles))
+    meta["grippers"] = _gripper_table(scene, rendering)
     graph = towel_edge_graph(scene, rendering, meta["grippers"])
     (root / "edge_graph.json").write_text(json.dumps(graph, indent=1))
     (root / "meta.json").write_text(json.dumps(meta, indent=1))
