@@ -12,11 +12,13 @@ from garment_perception.towel.topology import (
     SIDE_AT_LOWEST,
     UPPER,
     Chain,
+    TopologyParameters,
     diagonal_angle_indicator,
     folding_axes,
     inclination_indicator,
     length_indicator,
     outline_indicator,
+    parallel_sides_indicator,
     towel_topology,
     unmirrored_indicator,
 )
@@ -91,6 +93,69 @@ def test_indicators_read_the_report_s_geometry():
     assert outline_indicator(np.array([True, True]), names).tolist() == [1, 1, -1, 1]
 
 
+def _flat_folded_towel(front: bool):
+    """A 240 x 160 px towel hanging flat by corner G, a flap folded along a line from G.
+
+    Towel coordinates: G (0, 0), A (240, 0), L (240, 160), B (0, 160); the corner A is
+    folded over the line from G to F (240, 40), behind the towel (hidden) or in front
+    (its turned hems G-A' and A'-F in view). The image is turned so that the diagonal
+    G -> L hangs straight down. Returns the graph and G, F, B in pixels.
+    """
+    G, A, L, B, F = (np.array(p, float) for p in ([0, 0], [240, 0], [240, 160], [0, 160],
+                                                   [240, 40]))
+    u = (F - G) / np.hypot(*(F - G))
+    A2 = 2 * (A @ u) * u - A  # A mirrored in the fold line
+    d = (L - G) / np.hypot(*(L - G))
+    R = np.array([[d[1], -d[0]], [d[0], d[1]]])  # turns d onto (0, 1)
+    px = {k: R @ v + [300, 20] for k, v in dict(G=G, L=L, B=B, F=F, A2=A2).items()}
+    sides = [[px["G"], px["F"]], [px["F"], px["L"]], [px["L"], px["B"]],
+             [px["B"], px["G"]]]
+    if front:
+        sides += [[px["G"], px["A2"]], [px["A2"], px["F"]]]
+    graph = _graph_from_polylines([np.array(s) for s in sides], 2.0, px["G"])
+    return graph, px
+
+
+@pytest.mark.parametrize("front", [False, True])
+def test_a_fold_on_the_outline_at_g_is_told_from_a_side_on_a_flat_towel(front):
+    graph, px = _flat_folded_towel(front)
+    t = towel_topology(graph)
+    by_end = {tuple(np.round(t.graph.junction(c.end).xy)): t.best.chain_sides[c.end]
+              for c in t.chains_at_grasp}
+    assert by_end[tuple(np.round(px["B"]))] == UPPER  # it runs against L's lower side
+    assert by_end[tuple(np.round(px["F"]))] == FOLD  # it runs against neither side at L
+    if front:  # the flap's hem, mirrored in the fold, runs against the side at L
+        assert by_end[tuple(np.round(px["A2"]))] == SIDE_AT_GRASP
+    # without it, the outline indicator reads the outline chain G-F as a side (in
+    # front, the folding axis G-F makes it a fold, and the flap's hem inside the outline
+    # is read as a fold)
+    base = TopologyParameters()
+    off = towel_topology(graph, params=TopologyParameters(
+        weights={**base.weights, "parallel_sides": 0.0}))
+    wrong = {tuple(np.round(off.graph.junction(c.end).xy)): off.best.chain_sides[c.end]
+             for c in off.chains_at_grasp}
+    if front:
+        assert wrong[tuple(np.round(px["A2"]))] == FOLD
+    else:
+        assert wrong[tuple(np.round(px["F"]))] == SIDE_AT_GRASP
+
+
+def test_parallel_sides_reads_only_a_towel_that_shows_itself_flat():
+    lower = Chain(5, 6, (0,), 100.0, "left", 0.5, True, np.radians(-90.0))
+    other = Chain(5, 7, (1,), 150.0, "right", 0.5, True, np.radians(180.0))
+    headings = np.radians([90.0, 20.0])  # against the lower side; against neither
+    names = np.array([[0, 1], [0, 2], [2, 2], [1, 2]])  # indices into NAMES_AT_GRASP
+    tol = np.radians(3.0)
+    assert parallel_sides_indicator(headings, lower, other, names,
+                                    tolerance=tol).tolist() == [0, 1, -1, -1]
+    # the sides at L not at a right angle: a sagging cloth, nothing is read
+    bent = Chain(5, 7, (1,), 150.0, "right", 0.5, True, np.radians(160.0))
+    assert not parallel_sides_indicator(headings, lower, bent, names, tolerance=tol).any()
+    # nothing at G runs against a side at L, directly or mirrored: nothing is read
+    assert not parallel_sides_indicator(np.radians([60.0, 20.0]), lower, other, names,
+                                        tolerance=tol).any()
+
+
 def test_folding_axes_are_edges_two_layers_share():
     layers = [Layer((0, 1, 2), (10, 11, 12)), Layer((3, 1, 2), (13, 11, 14))]
     assert folding_axes(layers) == {11: (0, 1)}
@@ -121,8 +186,7 @@ def test_sides_that_stop_beside_a_hidden_grasp_point_are_still_read():
 
 def test_layers_across_a_folding_axis_from_the_grasp_point_lie_on_opposite_halves():
     from garment_perception.towel.topology import (
-        TopologyParameters,
-        opposite_sides,
+            opposite_sides,
         rank_configurations,
     )
 

@@ -39,7 +39,10 @@ Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
   folded across the diagonal);
 - :func:`outline_indicator` -- chains on the outline at ``G`` are sides, chains inside
   it folds (folds usually start near the grasp point);
-- :func:`length_indicator` -- the upper side is the shorter one at ``G``.
+- :func:`length_indicator` -- the upper side is the shorter one at ``G``;
+- beyond the report, :func:`parallel_sides_indicator` -- where the towel shows itself
+  hanging as flat layers, a side at ``G`` runs against the opposite side at ``L``
+  (directly, or mirrored in a fold through ``G``), and a chain that does not is a fold.
 
 The report combines its indicators by hand; here they are summed with the weights of
 :class:`TopologyParameters` (set by hand, then checked on the development set of
@@ -80,6 +83,7 @@ __all__ = [
     "lowest_length_indicator",
     "opposite_sides",
     "outline_indicator",
+    "parallel_sides_indicator",
     "rank_configurations",
     "single_side_indicator",
     "towel_topology",
@@ -112,6 +116,9 @@ class Chain:
         first stretch.
     outer : bool
         Whether it is one of the two outermost chains at ``start`` (on the outline).
+    heading : float
+        Radians: the image direction of its first stretch, ``atan2(dy, dx)`` away from
+        ``start`` (NaN if not measured).
     """
 
     start: int
@@ -121,6 +128,7 @@ class Chain:
     side: str
     angle: float
     outer: bool
+    heading: float = float("nan")
 
 
 @dataclass(frozen=True)
@@ -180,6 +188,14 @@ class TopologyParameters:
     max_chains : int, default 5
         Chains at the grasp point beyond the longest this many are folds (the
         configurations grow as 3 to the power of this).
+    parallel_tolerance : float, default 3
+        Degrees: how closely directions must agree for
+        :func:`parallel_sides_indicator` (a right angle at L, a side at G running
+        against one at L). On the layered development set (seed 0, from the graph)
+        tolerances of 2, 3 and 5 gave 33, 32 and 31 of 50 with every chain at G and L
+        named right, against 19 without the indicator; its weight of 2 (1.5 and 3
+        gave 32 and 33) lets it outvote the outline indicator, which reads every
+        outline chain as a side.
     """
 
     grasp_radius: float = 15.0
@@ -191,9 +207,10 @@ class TopologyParameters:
     reach: float = 30.0
     weights: dict = field(default_factory=lambda: {
         "diagonal_angle": 1.0, "lowest_length": 0.5, "single_side": 0.5, "inclination": 0.5,
-        "unmirrored": 0.5, "outline": 1.0, "length": 0.25})
+        "unmirrored": 0.5, "outline": 1.0, "length": 0.25, "parallel_sides": 2.0})
     tie: float = 1e-9
     max_chains: int = 5
+    parallel_tolerance: float = 3.0
 
 
 @dataclass(frozen=True)
@@ -452,6 +469,69 @@ def length_indicator(lengths: np.ndarray, names: np.ndarray) -> np.ndarray:
                                    np.where(up_min > side_max, -1.0, 0.0)), 0.0)
 
 
+def parallel_sides_indicator(headings: np.ndarray, lower: Chain | None,
+                             other: Chain | None, names: np.ndarray, *,
+                             tolerance: float) -> np.ndarray:
+    """Score the chains at G by the rectangle's parallel opposite sides.
+
+    The upper side is parallel to the lower side and the side at the grasp point to the
+    side at the lowest point. So where the towel hangs as flat layers (the report's
+    "layers of planar polygons"), a side leaving G runs exactly against the opposite
+    side leaving L, or, on a flap folded over along a line through G, its mirror image
+    in that fold does. The towel shows itself flat so when its two sides at L meet at a
+    right angle and some chain at G runs against one of them, directly or mirrored in
+    another chain (each within ``tolerance`` radians; a hanging cloth that sags meets
+    both only by chance). Then each chain that runs against a side at L (directly, or
+    mirrored in a chain read as a fold) scores +1 if read as that side and -1 if not,
+    and each other chain read as a side scores -1 (a fold on the outline looks like a
+    side otherwise); the indicator is their mean, 0 when the towel is not shown flat or
+    no chain scores.
+
+    Parameters
+    ----------
+    headings : ndarray of shape (k,)
+        The chains' image directions away from G (:attr:`Chain.heading`).
+    lower, other : Chain or None
+        The chains at L read as the lower side and as the side at the lowest point.
+    names : ndarray of shape (n, k), int
+        As in :func:`inclination_indicator`.
+    tolerance : float
+        Radians.
+
+    Returns
+    -------
+    ndarray of shape (n,)
+
+    Notes
+    -----
+    O(n k^2).
+    """
+    if lower is None or other is None or abs(abs(np.angle(
+            np.exp(1j * (lower.heading - other.heading)))) - np.pi / 2) > tolerance:
+        return np.zeros(len(names))
+
+    def against(heading):
+        return np.abs(np.angle(np.exp(1j * (heading - np.pi)))) <= tolerance
+
+    folds = names == _FOLD
+    runs = np.zeros(names.shape, dtype=bool)  # runs against a side at L
+    agrees = np.zeros(names.shape, dtype=bool)  # ... and is read as that side
+    shown = False
+    for name, side in ((_UP, lower), (_SIDE, other)):
+        direct = against(headings - side.heading)
+        mirrored = against(2 * headings[None, :] - headings[:, None] - side.heading)
+        np.fill_diagonal(mirrored, False)  # [i, j]: chain i mirrored in chain j
+        shown = shown or bool(direct.any() or mirrored.any())
+        right = direct[None, :] | (folds[:, None, :] & mirrored[None, :, :]).any(axis=2)
+        runs |= right
+        agrees |= right & (names == name)
+    if not shown:
+        return np.zeros(len(names))
+    votes = np.where(runs, np.where(agrees, 1.0, -1.0), np.where(folds, 0.0, -1.0))
+    n = (runs | ~folds).sum(axis=1)
+    return np.where(n > 0, votes.sum(axis=1) / np.maximum(n, 1), 0.0)
+
+
 # --- the analysis ----------------------------------------------------------------------
 
 def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
@@ -493,14 +573,15 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
         # image x grows to the right and y down: along G -> L, cross > 0 is the left
         cross = diagonal[0] * far[1] - diagonal[1] * far[0]
         found.append((signed, end, tuple(edges), length, _LEFT if cross > 0 else _RIGHT,
-                      angle))
+                      angle, float(np.arctan2(d[1], d[0]))))
     found.sort()
     hems = [i for i, f in enumerate(found) if not set(f[2]) & labelled_folds]
     inclined = [i for i in hems if found[i][5] >= side_angle]
     hems = inclined or hems  # when every chain runs along the diagonal, the outermost
     outer = {hems[0], hems[-1]} if hems else set()
-    return tuple(Chain(start, end, edges, length, side, angle, i in outer)
-                 for i, (signed, end, edges, length, side, angle) in enumerate(found))
+    return tuple(Chain(start, end, edges, length, side, angle, i in outer, heading)
+                 for i, (signed, end, edges, length, side, angle, heading)
+                 in enumerate(found))
 
 
 def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
@@ -541,6 +622,7 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
     if free:
         names[:, free] = np.array(list(itertools.product(range(3), repeat=len(free))))
     lengths = np.array([c.length for c in chains_g])
+    headings = np.array([c.heading for c in chains_g])
     outer = np.array([c.outer for c in chains_g], dtype=bool)
     shared = {"outline": outline_indicator(outer, names),
               "length": length_indicator(lengths, names)}
@@ -553,7 +635,10 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
                "lowest_length": lowest_length_indicator(lower, other),
                "single_side": single_side_indicator(lower, other),
                "inclination": inclination_indicator(lengths, on_lower, names),
-               "unmirrored": unmirrored_indicator(on_lower, names), **shared}
+               "unmirrored": unmirrored_indicator(on_lower, names),
+               "parallel_sides": parallel_sides_indicator(
+                   headings, lower, other, names,
+                   tolerance=np.radians(params.parallel_tolerance)), **shared}
         ind = {k: np.broadcast_to(np.asarray(v, float), len(names)) for k, v in ind.items()}
         scored.append((lower_on, lower, ind))
     allowed = np.ones(len(names), dtype=bool)
