@@ -122,6 +122,27 @@ def test_the_arrangement_score_reads_which_half_each_layer_is_on():
     assert score_arrangement(t, {**towel.meta(), "pieces": []}) is None
 
 
+def test_a_diagonal_layer_mostly_behind_flaps_is_still_matched_to_its_piece():
+    import shapely
+
+    from garment_perception.bench.towel import score_arrangement
+
+    scored = 0
+    for seed in (0, 17, 18, 34, 52):  # [6, seed]: flaps hide most of the diagonal piece
+        towel = layered_towel(np.random.default_rng([6, seed]), folds=2)
+        t = analyse_edge_graph(without_kinds(towel.graph)).topology
+        found = shapely.Polygon(t.layers[t.diagonal].polygon(t.graph)).buffer(0)
+        pieces = [shapely.Polygon(p["polygon_px"]).buffer(0) for p in towel.pieces]
+        whole = [shapely.intersection(found, p).area / shapely.union(found, p).area
+                 for p in pieces]
+        k = int(np.argmax(whole))
+        assert whole[k] > 0.99  # found whole, its outline running on behind the flaps
+        in_front = shapely.union_all(pieces[:k])  # pieces are listed front to back
+        assert shapely.difference(found, in_front).area < 0.5 * found.area
+        scored += score_arrangement(t, towel.meta()) is True
+    assert scored >= 3  # a visible-area match called each of them wrong
+
+
 def test_a_fold_read_as_the_upper_side_is_right_only_in_the_report_s_reading():
     from dataclasses import replace
 

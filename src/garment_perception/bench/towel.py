@@ -264,7 +264,9 @@ def score_arrangement(topology, meta: dict, *, overlap: float = 0.5) -> bool | N
 
     For towels whose layers are known (``meta["pieces"]``, written by
     :mod:`garment_perception.sim.layered`). Each found layer is the true layer whose
-    visible part covers most of it (at least ``overlap`` of its area). Unfolded about
+    whole outline it matches best (the largest intersection over union; a layer behind
+    flaps is found whole, its edges running on behind them), provided at least
+    ``overlap`` of it lies inside that outline. Unfolded about
     the true diagonal layer (the piece holding the lowest corner, mapped to the image as
     it hangs), every other true layer lies on one image side of the diagonal: its half.
     The arrangement is right when its diagonal layer is the true one and every other
@@ -300,19 +302,17 @@ def score_arrangement(topology, meta: dict, *, overlap: float = 0.5) -> bool | N
         rel = A[:, :2] @ c + A[:, 2] - G
         return "left" if axis[0] * rel[1] - axis[1] * rel[0] > 0 else "right"
 
-    covered, visible = shapely.Polygon(), []
-    for p in pieces:
-        poly = shapely.Polygon(p["polygon_px"]).buffer(0)
-        visible.append(shapely.difference(poly, covered))
-        covered = shapely.union(covered, poly)
+    outlines = [shapely.Polygon(p["polygon_px"]).buffer(0) for p in pieces]
 
     def match(i):
         found = shapely.Polygon(topology.layers[i].polygon(topology.graph)).buffer(0)
         if found.area <= 0:
             return None
-        shares = [shapely.intersection(found, v).area / found.area for v in visible]
-        k = int(np.argmax(shares))
-        return k if shares[k] >= overlap else None
+        iou = [shapely.intersection(found, o).area / shapely.union(found, o).area
+               for o in outlines]
+        k = int(np.argmax(iou))
+        inside = shapely.intersection(found, outlines[k]).area / found.area
+        return k if inside >= overlap else None
 
     if match(best.diagonal) != diag:
         return False
