@@ -59,6 +59,13 @@ def test_a_layer_lies_unmirrored_unless_something_says_otherwise():
     assert best.right == (1,) and best.mirrored == ()
 
 
+def test_a_layer_whose_edges_name_a_side_lies_on_that_side_s_half():
+    # hanging on the image left, but holding a side of the right half: folded across
+    best = _all([D, BIG], named_halves={1: "right"})[0]
+    assert best.right == (1,) and best.mirrored == (1,)
+    assert best.indicators["named_sides"] == 1.0
+
+
 def _triangle(p, q, at):
     """A triangle with sides 100, ``p`` and ``q``, shifted by ``at``."""
     x = (100 ** 2 + p ** 2 - q ** 2) / 200

@@ -13,10 +13,12 @@ from garment_perception.towel.topology import (
     UPPER,
     Chain,
     TopologyParameters,
+    TowelConfiguration,
     diagonal_angle_indicator,
     folding_axes,
     inclination_indicator,
     length_indicator,
+    named_halves,
     outline_indicator,
     parallel_sides_indicator,
     towel_topology,
@@ -154,6 +156,17 @@ def test_parallel_sides_reads_only_a_towel_that_shows_itself_flat():
     # nothing at G runs against a side at L, directly or mirrored: nothing is read
     assert not parallel_sides_indicator(np.radians([60.0, 20.0]), lower, other, names,
                                         tolerance=tol).any()
+
+
+def test_named_sides_put_a_layer_on_their_half():
+    # lower side on the image right: it and the side at G on the right half, the upper
+    # side and the side at L on the left
+    config = TowelConfiguration("right", {}, {1: LOWER, 2: SIDE_AT_GRASP, 3: UPPER,
+                                              4: SIDE_AT_LOWEST, 5: FOLD}, {}, 0.0)
+    layers = [Layer((0, 1, 2), (1, 2, 9)), Layer((0, 1, 2), (3, 5, 9)),
+              Layer((0, 1, 2), (5, 9)), Layer((0, 1, 2), (2, 3))]
+    # the last holds sides of both halves, the third none
+    assert named_halves(layers, config) == {0: "right", 1: "left"}
 
 
 def test_folding_axes_are_edges_two_layers_share():

@@ -28,9 +28,12 @@ folding axis between them:
   :func:`hanging_neighbours`);
 - neither is read for the pairs :func:`figure8_exception` names (the report's figure 8).
 
-A last, weak indicator breaks the mirror symmetry (every arrangement has a twin with its
-halves swapped): :func:`unmirrored_layers_indicator`, a layer lies on the half of the image side
-it hangs on.
+Two indicators break the mirror symmetry (every arrangement has a twin with its halves
+swapped): :func:`named_sides_indicator`, a layer holding an edge the best configuration
+names as a side of the towel lies on that side's half (beyond the report: it ties the
+arrangement to the names of the edges), and the weaker
+:func:`unmirrored_layers_indicator`, a layer lies on the half of the image side it hangs
+on.
 """
 
 from __future__ import annotations
@@ -50,6 +53,7 @@ __all__ = [
     "fold_neighbours_rule",
     "hanging_neighbours",
     "length_difference_indicator",
+    "named_sides_indicator",
     "neighbour_indicator",
     "opposite_halves_rule",
     "unmirrored_layers_indicator",
@@ -269,6 +273,25 @@ def unmirrored_layers_indicator(left: np.ndarray, right: np.ndarray,
     return (hangs_left[left].sum(axis=1) - hangs_left[right].sum(axis=1)) / k
 
 
+def named_sides_indicator(left: np.ndarray, right: np.ndarray,
+                          named_left: np.ndarray) -> np.ndarray:
+    """Score the layers by the half their edges' side names put them on.
+
+    On the unfolded towel the lower side and the side at the grasp point lie on one half
+    of the diagonal, the upper side and the side at the lowest point on the other
+    (:mod:`~garment_perception.towel.topology`), so a layer holding an edge the best
+    configuration names as a side belongs to that side's half, mirrored or not.
+    ``named_left[i]`` is +1 for a layer so named onto the left half, -1 onto the right,
+    0 when its edges name no side (or both halves). As
+    :func:`unmirrored_layers_indicator` with these halves in place of the hanging ones.
+
+    Returns
+    -------
+    ndarray of shape (n,)
+    """
+    return unmirrored_layers_indicator(left, right, named_left)
+
+
 def _join_sum(left, right, diagonal, values) -> np.ndarray:
     """Sum a pairwise value (a matrix) over the joins of each arrangement."""
     total = np.zeros(len(left))
@@ -279,11 +302,12 @@ def _join_sum(left, right, diagonal, values) -> np.ndarray:
 
 # --- the search ------------------------------------------------------------------------
 
-WEIGHTS = {"length_difference": 1.0, "neighbours": 0.5, "unmirrored_layers": 0.25}
+WEIGHTS = {"length_difference": 1.0, "neighbours": 0.5, "unmirrored_layers": 0.25,
+           "named_sides": 1.0}
 
 
 def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
-                   grasp_xy, lowest_xy, weights: dict | None = None,
+                   grasp_xy, lowest_xy, named_halves=None, weights: dict | None = None,
                    max_layers: int = 6, keep: int = 20, tie: float = 1e-9) -> tuple:
     """Lay the layers out on the unfolded towel, every arrangement ranked.
 
@@ -299,6 +323,9 @@ def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
         Layers that must lie on different halves.
     grasp_xy, lowest_xy : array_like of shape (2,)
         G and L, for the image side each layer hangs on.
+    named_halves : dict, optional
+        Layer index -> ``"left"`` or ``"right"``: the half the side names of its edges
+        put it on (:func:`named_sides_indicator`).
     weights : dict, optional
         Indicator name -> weight (default :data:`WEIGHTS`).
     max_layers : int, default 6
@@ -363,9 +390,11 @@ def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
             continue  # a definite join, or one the report leaves alone: 0
         lengths[a, b] = lengths[b, a] = length_difference_indicator(polys[a], polys[b])
         joined[a, b] = joined[b, a] = beside[pair]
-    hangs_left = np.zeros(n)
+    hangs_left, named_left = np.zeros(n), np.zeros(n)
     for i, side in hangs_on.items():
         hangs_left[i] = 0.0 if side is None else (1.0 if side == LEFT else -1.0)
+    for i, half in (named_halves or {}).items():
+        named_left[i] = 1.0 if half == LEFT else -1.0
     placed_folds = [tuple(p) for p in folds if p <= set(idx)]
     perms = np.array(list(itertools.permutations(others)), dtype=np.int64).reshape(
         math.factorial(len(others)), len(others))
@@ -374,7 +403,8 @@ def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
         left, right = perms[:, :split], perms[:, split:]
         ind = {"length_difference": _join_sum(left, right, diagonal, lengths),
                "neighbours": _join_sum(left, right, diagonal, joined),
-               "unmirrored_layers": unmirrored_layers_indicator(left, right, hangs_left)}
+               "unmirrored_layers": unmirrored_layers_indicator(left, right, hangs_left),
+               "named_sides": named_sides_indicator(left, right, named_left)}
         allowed = (fold_neighbours_rule(left, right, diagonal, placed_folds)
                    & opposite_halves_rule(left, right, apart)
                    & convexity_rule(sizes[left]) & convexity_rule(sizes[right]))

@@ -81,6 +81,7 @@ __all__ = [
     "known_folds",
     "length_indicator",
     "lowest_length_indicator",
+    "named_halves",
     "opposite_sides",
     "outline_indicator",
     "parallel_sides_indicator",
@@ -270,8 +271,8 @@ class TowelTopology:
     arrangements : tuple of LayerArrangement
         Where the layers lie on the unfolded towel, best first
         (:func:`~garment_perception.towel.arrangement.arrange_layers`; empty without a
-        layer holding the lowest point). They do not change the edges' names, which the
-        configurations give.
+        layer holding the lowest point). They read the best configuration's names of the
+        edges (:func:`named_halves`) and do not change them.
     arrangement_ties : int
         How many arrangements share the best score with the first.
     """
@@ -532,6 +533,26 @@ def parallel_sides_indicator(headings: np.ndarray, lower: Chain | None,
     return np.where(n > 0, votes.sum(axis=1) / np.maximum(n, 1), 0.0)
 
 
+def named_halves(layers: list, configuration: TowelConfiguration) -> dict:
+    """Return the half of the unfolded towel each layer's named sides put it on.
+
+    The lower side and the side at the grasp point lie on the lower side's half (the
+    image side ``configuration.lower_on`` of the diagonal, as the diagonal layer hangs),
+    the upper side and the side at the lowest point on the other. A layer holding edges
+    named as sides of one half only is on that half: ``{layer index: "left" or
+    "right"}`` (layers with no named side, or sides of both halves, are left out).
+    """
+    other = _RIGHT if configuration.lower_on == _LEFT else _LEFT
+    half_of = {LOWER: configuration.lower_on, SIDE_AT_GRASP: configuration.lower_on,
+               UPPER: other, SIDE_AT_LOWEST: other}
+    out = {}
+    for i, layer in enumerate(layers):
+        halves = {half_of.get(configuration.edge_sides.get(e)) for e in layer.edges} - {None}
+        if len(halves) == 1:
+            out[i] = halves.pop()
+    return out
+
+
 # --- the analysis ----------------------------------------------------------------------
 
 def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
@@ -754,6 +775,7 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     arrangements, arrangement_ties = arrange_layers(
         [layer.polygon(g) for layer in layers], diagonal, fold_pairs=set(axes.values()),
         apart=opposite_sides(layers, axes, grasp), grasp_xy=G, lowest_xy=lowest.xy,
+        named_halves=named_halves(layers, configurations[0]) if configurations else None,
         weights=p.weights, keep=keep)
     return TowelTopology(g, grasp, lowest.id, layers, diagonal, folds, chains_g, chains_l,
                          configurations, ties, arrangements, arrangement_ties)
