@@ -147,7 +147,7 @@ def test_a_fold_read_as_the_upper_side_is_right_only_in_the_report_s_reading():
     from dataclasses import replace
 
     from garment_perception.bench.towel import score_topology
-    from garment_perception.towel.topology import SIDE_AT_GRASP, UPPER
+    from garment_perception.towel.indicators import SIDE_AT_GRASP, UPPER
 
     for seed in range(60):
         towel = layered_towel(np.random.default_rng([9, seed]), folds=1)

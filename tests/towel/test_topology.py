@@ -3,26 +3,22 @@ import pytest
 
 from garment_perception.errors import TowelTopologyError
 from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
-from garment_perception.towel.junctions import _graph_from_polylines
-from garment_perception.towel.layers import Layer
-from garment_perception.towel.topology import (
+from garment_perception.towel.indicators import (
     FOLD,
     LOWER,
     SIDE_AT_GRASP,
     SIDE_AT_LOWEST,
     UPPER,
+    folding_axes,
+)
+from garment_perception.towel.junctions import _graph_from_polylines
+from garment_perception.towel.layers import Layer
+from garment_perception.towel.topology import (
     Chain,
     TopologyParameters,
     TowelConfiguration,
-    diagonal_angle_indicator,
-    folding_axes,
-    inclination_indicator,
-    length_indicator,
     named_halves,
-    outline_indicator,
-    parallel_sides_indicator,
     towel_topology,
-    unmirrored_indicator,
 )
 
 
@@ -77,24 +73,6 @@ def test_a_fold_from_the_grasp_point_is_read_as_a_fold():
     assert inner and all(t.best.edge_sides[c.edges[0]] == FOLD for c in inner)
 
 
-def test_indicators_read_the_report_s_geometry():
-    steep = Chain(0, 1, (0,), 100.0, "right", np.radians(60), True)
-    shallow = Chain(0, 2, (1,), 160.0, "left", np.radians(30), True)
-    assert diagonal_angle_indicator(steep, shallow) == 1.0
-    assert diagonal_angle_indicator(shallow, steep) == -1.0
-    assert diagonal_angle_indicator(steep, None) == 0.0
-    # two chains at G, the first on the lower side's image side; rows = configurations
-    lengths, on_lower = np.array([80.0, 200.0]), np.array([True, False])
-    names = np.array([[0, 1], [1, 0], [2, 2], [0, 0]])  # indices into NAMES_AT_GRASP
-    # the shortest "upper" lies on the lower side's side in rows 0 and 3: inclined apart
-    assert inclination_indicator(lengths, on_lower, names).tolist() == [-1, 1, 0, -1]
-    # row 1 has each side on its own half; row 0 has both mirrored
-    assert unmirrored_indicator(on_lower, names).tolist() == [-1, 1, 0, 0]
-    assert length_indicator(lengths, names).tolist() == [1, -1, 0, 0]
-    assert outline_indicator(np.array([True, False]), names).tolist() == [0, 0, 0, 0]
-    assert outline_indicator(np.array([True, True]), names).tolist() == [1, 1, -1, 1]
-
-
 def _flat_folded_towel(front: bool):
     """A 240 x 160 px towel hanging flat by corner G, a flap folded along a line from G.
 
@@ -142,22 +120,6 @@ def test_a_fold_on_the_outline_at_g_is_told_from_a_side_on_a_flat_towel(front):
         assert wrong[tuple(np.round(px["F"]))] == SIDE_AT_GRASP
 
 
-def test_parallel_sides_reads_only_a_towel_that_shows_itself_flat():
-    lower = Chain(5, 6, (0,), 100.0, "left", 0.5, True, np.radians(-90.0))
-    other = Chain(5, 7, (1,), 150.0, "right", 0.5, True, np.radians(180.0))
-    headings = np.radians([90.0, 20.0])  # against the lower side; against neither
-    names = np.array([[0, 1], [0, 2], [2, 2], [1, 2]])  # indices into NAMES_AT_GRASP
-    tol = np.radians(3.0)
-    assert parallel_sides_indicator(headings, lower, other, names,
-                                    tolerance=tol).tolist() == [0, 1, -1, -1]
-    # the sides at L not at a right angle: a sagging cloth, nothing is read
-    bent = Chain(5, 7, (1,), 150.0, "right", 0.5, True, np.radians(160.0))
-    assert not parallel_sides_indicator(headings, lower, bent, names, tolerance=tol).any()
-    # nothing at G runs against a side at L, directly or mirrored: nothing is read
-    assert not parallel_sides_indicator(np.radians([60.0, 20.0]), lower, other, names,
-                                        tolerance=tol).any()
-
-
 def test_named_sides_put_a_layer_on_their_half():
     # lower side on the image right: it and the side at G on the right half, the upper
     # side and the side at L on the left
@@ -167,11 +129,6 @@ def test_named_sides_put_a_layer_on_their_half():
               Layer((0, 1, 2), (5, 9)), Layer((0, 1, 2), (2, 3))]
     # the last holds sides of both halves, the third none
     assert named_halves(layers, config) == {0: "right", 1: "left"}
-
-
-def test_folding_axes_are_edges_two_layers_share():
-    layers = [Layer((0, 1, 2), (10, 11, 12)), Layer((3, 1, 2), (13, 11, 14))]
-    assert folding_axes(layers) == {11: (0, 1)}
 
 
 def test_a_graph_that_does_not_hang_is_an_error():

@@ -26,7 +26,7 @@ from garment_perception.imaging import read_image
 from garment_perception.towel.edges import EdgeParameters, detect_towel_edges
 from garment_perception.towel.graph import EdgeGraph, read_edge_graph
 from garment_perception.towel.grasp import _point
-from garment_perception.towel.topology import (
+from garment_perception.towel.indicators import (
     FOLD,
     LOWER,
     SIDE_AT_GRASP,

@@ -4,7 +4,8 @@ The chain, one module per stage: the depth front end (:mod:`~.edges`), the
 edge-and-junction graph (:mod:`~.graph`: JSON in and out, direction categories), joining
 pieces into edges and junctions (:mod:`~.junctions`), layers (:mod:`~.layers`), where the
 layers lie on the unfolded towel (:mod:`~.arrangement`), which edge is which side
-(:mod:`~.topology`), corners and grasp proposals
+(:mod:`~.topology`, with its rules and indicators in :mod:`~.indicators`), corners and
+grasp proposals
 (:mod:`~.grasp`), and the one-call entry points :func:`analyse_towel` (depth image) and
 :func:`analyse_edge_graph` (a graph given by hand, the report's protocol)
 (:mod:`~.analysis`).

@@ -14,7 +14,7 @@ Rules (hard):
 - :func:`fold_neighbours_rule` -- two layers sharing a folding axis come from one fold and
   are next to each other on the unfolded towel;
 - :func:`opposite_halves_rule` -- two such layers that both hang from the grasp point lie
-  on different halves (:func:`~garment_perception.towel.topology.opposite_sides`);
+  on different halves (:func:`~garment_perception.towel.indicators.opposite_sides`);
 - :func:`convexity_rule` -- the towel is convex: outward from the diagonal, a layer's
   edges are no longer than those of the layer before it on the same half.
 

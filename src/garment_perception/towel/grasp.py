@@ -15,13 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from garment_perception.towel.indicators import LOWER, SIDE_AT_LOWEST, known_folds
 from garment_perception.towel.layers import _heading
-from garment_perception.towel.topology import (
-    LOWER,
-    SIDE_AT_LOWEST,
-    TowelTopology,
-    known_folds,
-)
+from garment_perception.towel.topology import TowelTopology
 
 __all__ = ["GraspProposal", "VisibleCorner", "corner_angle_3d", "grasp_proposals",
            "visible_corners"]
@@ -153,7 +149,7 @@ def visible_corners(topology: TowelTopology, *, depth_m=None, K=None, mask=None,
     ``clearance`` pixels of G or L are not candidates, nor are junctions above G (the
     towel hangs below it: what lies higher is the pinched corner or the gripper), nor
     junctions on an edge the graph labels as a fold
-    (:func:`~garment_perception.towel.topology.known_folds`: a corner joins two hems).
+    (:func:`~garment_perception.towel.indicators.known_folds`: a corner joins two hems).
     Candidates whose edges meet at a right angle (within ``right_angle`` degrees, in 3D
     with depth and ``K``: :func:`corner_angle_3d`) come first, as the cloth's corners
     do; within each group the neighbours of the grasp corner hang farthest out from the

@@ -10,39 +10,14 @@ the side at the lowest point on the other.
 
 A configuration chooses the image side of the diagonal on which the lower side lies and,
 for every edge chain leaving the grasp point, whether it is the upper side, the side at
-the grasp point or a fold. Rules rule configurations out; indicators score them; every
-configuration is kept and ranked, and equal scores are reported as a tie.
+the grasp point or a fold. Every configuration is kept and ranked, and equal scores are
+reported as a tie.
 
-Rules (hard, report 3.3.2):
-
-- :func:`diagonal_layer` -- the layer holding the lowest point holds the diagonal;
-- :func:`folding_axes` -- an edge shared by two layers is a fold (the two layers are
-  neighbours on the unfolded towel);
-- :func:`opposite_sides` -- two layers hanging from the grasp point that are neighbours
-  in the hanging towel across a folding axis lie on opposite halves;
-- :func:`known_folds` -- an edge the graph labels as a fold is a fold (when the graph
-  says; the depth front end does not);
-- beyond the report, a chain leaving ``L`` along the diagonal is a fold, not a side
-  (:attr:`TopologyParameters.side_angle`: a rectangle's sides leave the opposite corner
-  inclined to the diagonal; a hanging towel's folds run down along it).
-
-Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
-
-- :func:`diagonal_angle_indicator` -- the diagonal makes the larger angle with the lower
-  side;
-- :func:`lowest_length_indicator` -- the shorter side at ``L`` is the lower side;
-- :func:`single_side_indicator` -- with one side visible at ``L``, it is the lower side
-  if it makes more than 45 degrees with the diagonal;
-- :func:`inclination_indicator` -- the shorter side at ``G`` and the shorter side at
-  ``L`` incline the same way;
-- :func:`unmirrored_indicator` -- a chain from ``G`` hangs on its own half (it is not
-  folded across the diagonal);
-- :func:`outline_indicator` -- chains on the outline at ``G`` are sides, chains inside
-  it folds (folds usually start near the grasp point);
-- :func:`length_indicator` -- the upper side is the shorter one at ``G``;
-- beyond the report, :func:`parallel_sides_indicator` -- where the towel shows itself
-  hanging as flat layers, a side at ``G`` runs against the opposite side at ``L``
-  (directly, or mirrored in a fold through ``G``), and a chain that does not is a fold.
+Rules rule configurations out and indicators score them
+(:mod:`~garment_perception.towel.indicators`: the report's, and two beyond it); beyond the
+report too, a chain leaving ``L`` along the diagonal is a fold, not a side
+(:attr:`TopologyParameters.side_angle`: a rectangle's sides leave the opposite corner
+inclined to the diagonal; a hanging towel's folds run down along it).
 
 The report combines its indicators by hand; here they are summed with the weights of
 :class:`TopologyParameters` (set by hand, then checked on the development set of
@@ -60,41 +35,39 @@ import numpy as np
 from garment_perception.errors import TowelTopologyError
 from garment_perception.towel.arrangement import arrange_layers
 from garment_perception.towel.graph import EdgeGraph
+from garment_perception.towel.indicators import (
+    _FOLD,
+    FOLD,
+    LOWER,
+    NAMES_AT_GRASP,
+    SIDE_AT_GRASP,
+    SIDE_AT_LOWEST,
+    UPPER,
+    diagonal_angle_indicator,
+    diagonal_layer,
+    folding_axes,
+    inclination_indicator,
+    known_folds,
+    length_indicator,
+    lowest_length_indicator,
+    opposite_sides,
+    outline_indicator,
+    parallel_sides_indicator,
+    single_side_indicator,
+    unmirrored_indicator,
+)
 from garment_perception.towel.layers import _sides, attach_to_grasp, decompose_layers, walk_side
 
 __all__ = [
-    "FOLD",
-    "LOWER",
-    "NAMES_AT_GRASP",
-    "SIDE_AT_GRASP",
-    "SIDE_AT_LOWEST",
-    "SIDES",
-    "UPPER",
     "Chain",
     "TopologyParameters",
     "TowelConfiguration",
     "TowelTopology",
-    "diagonal_angle_indicator",
-    "diagonal_layer",
-    "folding_axes",
-    "inclination_indicator",
-    "known_folds",
-    "length_indicator",
-    "lowest_length_indicator",
     "named_halves",
-    "opposite_sides",
-    "outline_indicator",
-    "parallel_sides_indicator",
     "rank_configurations",
-    "single_side_indicator",
     "towel_topology",
-    "unmirrored_indicator",
 ]
 
-UPPER, SIDE_AT_GRASP, LOWER, SIDE_AT_LOWEST = ("upper", "side_at_grasp", "lower",
-                                              "side_at_lowest")
-SIDES = (UPPER, SIDE_AT_GRASP, LOWER, SIDE_AT_LOWEST)
-FOLD = "fold"
 _LEFT, _RIGHT = "left", "right"
 
 
@@ -191,8 +164,8 @@ class TopologyParameters:
         configurations grow as 3 to the power of this).
     parallel_tolerance : float, default 3
         Degrees: how closely directions must agree for
-        :func:`parallel_sides_indicator` (a right angle at L, a side at G running
-        against one at L). On the layered development set (seed 0, from the graph)
+        :func:`~.indicators.parallel_sides_indicator` (a right angle at L, a side at G
+        running against one at L). On the layered development set (seed 0, from the graph)
         tolerances of 2, 3 and 5 gave 33, 32 and 31 of 50 with every chain at G and L
         named right, against 19 without the indicator; its weight of 2 (1.5 and 3
         gave 32 and 33) lets it outvote the outline indicator, which reads every
@@ -226,7 +199,8 @@ class TowelConfiguration:
         End junction of each chain at G -> ``"upper"``, ``"side_at_grasp"`` or
         ``"fold"``; the chains at L are named by ``lower_on``.
     edge_sides : dict
-        Edge id -> one of :data:`SIDES` or ``"fold"`` (edges of the chains at G and L).
+        Edge id -> one of :data:`~garment_perception.towel.indicators.SIDES` or ``"fold"``
+        (edges of the chains at G and L).
     indicators : dict
         Indicator name -> value in [-1, 1].
     score : float
@@ -262,7 +236,7 @@ class TowelTopology:
         Index in ``layers`` of the layer holding the diagonal.
     folds : frozenset of int
         Edge ids that are folds: folding axes (shared by two layers) and the edges the
-        graph labels as folds (:func:`known_folds`).
+        graph labels as folds (:func:`~.indicators.known_folds`).
     chains_at_grasp, chains_at_lowest : tuple of Chain
     configurations : list of TowelConfiguration
         Best first.
@@ -308,229 +282,6 @@ class TowelTopology:
                 "arrangement": self.arrangements[0].to_dict() if self.arrangements
                 else None,
                 "arrangement_ties": self.arrangement_ties}
-
-
-# --- rules ---------------------------------------------------------------------------
-
-def diagonal_layer(layers: list, lowest: int) -> int | None:
-    """Return the index of the layer holding the diagonal, or None.
-
-    It is the layer whose lowest corner is the towel's lowest point ``lowest`` (report
-    3.3.2).
-    """
-    return next((i for i, layer in enumerate(layers) if layer.lowest == lowest), None)
-
-
-def folding_axes(layers: list) -> dict:
-    """Return the edges shared by two layers: ``{edge id: (layer, layer)}``.
-
-    A whole edge two layers have in common comes from a fold: the two layers are
-    neighbours on the unfolded towel and the edge is their folding axis (report 3.3.2).
-    O(sum of layer sizes).
-    """
-    owners: dict = {}
-    for i, layer in enumerate(layers):
-        for e in set(layer.edges):
-            owners.setdefault(e, []).append(i)
-    return {e: tuple(o[:2]) for e, o in owners.items() if len(o) >= 2}
-
-
-def opposite_sides(layers: list, axes: dict, grasp: int) -> list:
-    """Return pairs of layers that must lie on opposite halves of the diagonal.
-
-    Two layers that both hang from the grasp point ``grasp`` and share a folding axis
-    are neighbours in the hanging towel across that axis; they cannot lie on the same
-    half of the unfolded towel (report 3.3.2: otherwise the folded layer would have to
-    pass behind the visible part and could not start at the grasp point).
-    """
-    pairs = []
-    for a, b in set(axes.values()):
-        if grasp in layers[a].junctions and grasp in layers[b].junctions:
-            pairs.append((a, b))
-    return sorted(pairs)
-
-
-def known_folds(graph: EdgeGraph) -> frozenset:
-    """Return the ids of the edges the graph itself labels as folds.
-
-    A hand-drawn graph (or the simulator's) may say which edges are folds
-    (``kind == "fold"``); such an edge is no side of the towel, so a chain holding one is
-    a fold and it is not part of the outline. The depth front end leaves ``kind`` unset:
-    then nothing is known and the rules and indicators decide alone.
-    """
-    return frozenset(e.id for e in graph.edges if e.kind == "fold")
-
-
-# --- indicators ------------------------------------------------------------------------
-
-def diagonal_angle_indicator(lower: Chain, other: Chain) -> float:
-    """+1 if the side read as lower makes the larger angle with the diagonal, else -1.
-
-    For a rectangle hanging by a corner the diagonal makes a larger angle with the short
-    (lower) side than with the long one (report 3.3.3, figure 9c); 0 if either side is
-    missing.
-    """
-    if lower is None or other is None:
-        return 0.0
-    return float(np.sign(lower.angle - other.angle))
-
-
-def single_side_indicator(lower: Chain | None, other: Chain | None) -> float:
-    """Score the one side visible at the lowest point by its angle to the diagonal.
-
-    +1 if it is read as lower and makes more than 45 degrees with the diagonal (or as
-    the other side and less), else -1; 0 when both sides or neither are visible.
-    """
-    seen = [c for c in (lower, other) if c is not None]
-    if len(seen) != 1:
-        return 0.0
-    steep = seen[0].angle > np.pi / 4
-    return 1.0 if steep == (seen[0] is lower) else -1.0
-
-
-def lowest_length_indicator(lower: Chain, other: Chain) -> float:
-    """+1 if the side read as lower is the shorter of the two at the lowest point."""
-    if lower is None or other is None:
-        return 0.0
-    return float(np.sign(other.length - lower.length))
-
-
-# The indicators on the chains at G score many configurations at once: ``names`` is an
-# int array of shape (n configurations, k chains) of indices into NAMES_AT_GRASP.
-NAMES_AT_GRASP = (UPPER, SIDE_AT_GRASP, FOLD)
-_UP, _SIDE, _FOLD = range(3)
-
-
-def inclination_indicator(lengths: np.ndarray, on_lower_side: np.ndarray,
-                          names: np.ndarray) -> np.ndarray:
-    """+1 if the shorter side at G and the lower side incline the same way.
-
-    Inclining the same way means lying on opposite image sides of the diagonal (one
-    goes down from G, the other up from L). The shorter side at G is the shortest chain
-    read as upper; 0 if there is none (report 3.3.3).
-
-    Parameters
-    ----------
-    lengths : ndarray of shape (k,)
-        The chains' lengths.
-    on_lower_side : ndarray of shape (k,), bool
-        Whether each chain lies on the image side of the diagonal the lower side is on.
-    names : ndarray of shape (n, k), int
-        Per configuration, each chain's index into :data:`NAMES_AT_GRASP`.
-
-    Returns
-    -------
-    ndarray of shape (n,)
-    """
-    up = names == _UP
-    if not names.shape[1]:
-        return np.zeros(len(names))
-    shortest = np.argmin(np.where(up, lengths[None, :], np.inf), axis=1)
-    return np.where(up.any(axis=1), np.where(on_lower_side[shortest], -1.0, 1.0), 0.0)
-
-
-def unmirrored_indicator(on_lower_side: np.ndarray, names: np.ndarray) -> np.ndarray:
-    """Score the sides at G by whether they hang on their own half of the diagonal.
-
-    The mean over chains read as sides of +1 for a chain on its own half, -1 for one
-    folded across the diagonal (the side at the grasp point shares the lower side's
-    half); 0 without sides. Arguments as in :func:`inclination_indicator`.
-    """
-    named = names != _FOLD
-    agree = np.where(on_lower_side[None, :] == (names == _SIDE), 1.0, -1.0)
-    n = named.sum(axis=1)
-    return np.where(n > 0, (agree * named).sum(axis=1) / np.maximum(n, 1), 0.0)
-
-
-def outline_indicator(outer: np.ndarray, names: np.ndarray) -> np.ndarray:
-    """Score the chains at G by outline: sides on it, folds inside it.
-
-    The mean of +1 for an outline chain read as a side or an inner chain read as a
-    fold, -1 otherwise (0 without chains). ``outer``: shape (k,), bool.
-    """
-    if not names.shape[1]:
-        return np.zeros(len(names))
-    return np.where(outer[None, :] == (names != _FOLD), 1.0, -1.0).mean(axis=1)
-
-
-def length_indicator(lengths: np.ndarray, names: np.ndarray) -> np.ndarray:
-    """Score the upper side as the shorter one at the grasp point.
-
-    +1 if every chain read as upper is shorter than every one read as the side at the
-    grasp point, -1 if every one is longer, else 0 (and 0 without both).
-    """
-    up, side = names == _UP, names == _SIDE
-    ln = lengths[None, :]
-    up_max = np.where(up, ln, -np.inf).max(axis=1, initial=-np.inf)
-    up_min = np.where(up, ln, np.inf).min(axis=1, initial=np.inf)
-    side_max = np.where(side, ln, -np.inf).max(axis=1, initial=-np.inf)
-    side_min = np.where(side, ln, np.inf).min(axis=1, initial=np.inf)
-    both = up.any(axis=1) & side.any(axis=1)
-    return np.where(both, np.where(up_max < side_min, 1.0,
-                                   np.where(up_min > side_max, -1.0, 0.0)), 0.0)
-
-
-def parallel_sides_indicator(headings: np.ndarray, lower: Chain | None,
-                             other: Chain | None, names: np.ndarray, *,
-                             tolerance: float) -> np.ndarray:
-    """Score the chains at G by the rectangle's parallel opposite sides.
-
-    The upper side is parallel to the lower side and the side at the grasp point to the
-    side at the lowest point. So where the towel hangs as flat layers (the report's
-    "layers of planar polygons"), a side leaving G runs exactly against the opposite
-    side leaving L, or, on a flap folded over along a line through G, its mirror image
-    in that fold does. The towel shows itself flat so when its two sides at L meet at a
-    right angle and some chain at G runs against one of them, directly or mirrored in
-    another chain (each within ``tolerance`` radians; a hanging cloth that sags meets
-    both only by chance). Then each chain that runs against a side at L (directly, or
-    mirrored in a chain read as a fold) scores +1 if read as that side and -1 if not,
-    and each other chain read as a side scores -1 (a fold on the outline looks like a
-    side otherwise); the indicator is their mean, 0 when the towel is not shown flat or
-    no chain scores.
-
-    Parameters
-    ----------
-    headings : ndarray of shape (k,)
-        The chains' image directions away from G (:attr:`Chain.heading`).
-    lower, other : Chain or None
-        The chains at L read as the lower side and as the side at the lowest point.
-    names : ndarray of shape (n, k), int
-        As in :func:`inclination_indicator`.
-    tolerance : float
-        Radians.
-
-    Returns
-    -------
-    ndarray of shape (n,)
-
-    Notes
-    -----
-    O(n k^2).
-    """
-    if lower is None or other is None or abs(abs(np.angle(
-            np.exp(1j * (lower.heading - other.heading)))) - np.pi / 2) > tolerance:
-        return np.zeros(len(names))
-
-    def against(heading):
-        return np.abs(np.angle(np.exp(1j * (heading - np.pi)))) <= tolerance
-
-    folds = names == _FOLD
-    runs = np.zeros(names.shape, dtype=bool)  # runs against a side at L
-    agrees = np.zeros(names.shape, dtype=bool)  # ... and is read as that side
-    shown = False
-    for name, side in ((_UP, lower), (_SIDE, other)):
-        direct = against(headings - side.heading)
-        mirrored = against(2 * headings[None, :] - headings[:, None] - side.heading)
-        np.fill_diagonal(mirrored, False)  # [i, j]: chain i mirrored in chain j
-        shown = shown or bool(direct.any() or mirrored.any())
-        right = direct[None, :] | (folds[:, None, :] & mirrored[None, :, :]).any(axis=2)
-        runs |= right
-        agrees |= right & (names == name)
-    if not shown:
-        return np.zeros(len(names))
-    votes = np.where(runs, np.where(agrees, 1.0, -1.0), np.where(folds, 0.0, -1.0))
-    n = (runs | ~folds).sum(axis=1)
-    return np.where(n > 0, votes.sum(axis=1) / np.maximum(n, 1), 0.0)
 
 
 def named_halves(layers: list, configuration: TowelConfiguration) -> dict:
@@ -620,7 +371,7 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
     params : TopologyParameters
     apart : tuple of (int, int)
         Pairs of indices into ``chains_g`` that must not be the same side (they bound
-        two layers on opposite halves: :func:`opposite_sides`).
+        two layers on opposite halves: :func:`~.indicators.opposite_sides`).
     keep : int, default 20
         How many of the best configurations to return.
 
