@@ -57,22 +57,13 @@ def feature_edges(vertices, triangles, uv, eye):
     """
     tri = np.asarray(triangles, dtype=np.int64)
     v = np.asarray(vertices, dtype=np.float64)
-    half = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-    owner = np.tile(np.arange(len(tri)), 3)
-    key = np.sort(half, axis=1)
-    uniq, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    uniq, owners = _mesh_edges(tri)
+    first, second = owners[:, 0], owners[:, 1]
     normal = np.cross(v[tri[:, 1]] - v[tri[:, 0]], v[tri[:, 2]] - v[tri[:, 0]])
     facing = np.sign(((np.asarray(eye) - v[tri].mean(axis=1)) * normal).sum(axis=1))
-    first = np.full(len(uniq), -1)
-    second = np.full(len(uniq), -1)
-    order = np.argsort(inverse, kind="stable")
-    inv_sorted = inverse[order]
-    starts = np.searchsorted(inv_sorted, np.arange(len(uniq)))
-    first[:] = owner[order[starts]]
-    two = counts == 2
-    second[two] = owner[order[starts[two] + 1]]
+    two = second >= 0
     fold = two & (facing[first] != facing[np.maximum(second, 0)])
-    hem = counts == 1
+    hem = ~two
     edges, labels = [], []
     for i in np.flatnonzero(hem | fold):
         a, b = uniq[i]
@@ -135,14 +126,32 @@ def seen_on(camera, rendering, points, own, *, radius: int = 1) -> np.ndarray:
     return ok & hit.any(axis=(1, 2))
 
 
+def _mesh_edges(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return a mesh's edges (sorted vertex pairs, lexicographic) and their triangles.
+
+    ``owners`` has shape (E, 2): the one or two triangles on each edge, -1 padded.
+    O(T log T) for T triangles.
+    """
+    half = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    owner = np.tile(np.arange(len(tri)), 3)
+    uniq, inverse, counts = np.unique(np.sort(half, axis=1), axis=0, return_inverse=True,
+                                      return_counts=True)
+    order = np.argsort(inverse.ravel(), kind="stable")
+    starts = np.searchsorted(inverse.ravel()[order], np.arange(len(uniq)))
+    owners = np.full((len(uniq), 2), -1, dtype=np.int64)
+    owners[:, 0] = owner[order[starts]]
+    two = counts == 2
+    owners[two, 1] = owner[order[starts[two] + 1]]
+    return uniq, owners
+
+
 def _edge_triangles(edges: np.ndarray, triangles) -> np.ndarray:
     """Return the (one or two) triangles of each mesh edge, shape (E, 2), -1 padded."""
-    tri = np.asarray(triangles, dtype=np.int64)
-    out = np.full((len(edges), 2), -1, dtype=np.int64)
-    for k, (a, b) in enumerate(edges):
-        on = np.flatnonzero((tri == a).any(axis=1) & (tri == b).any(axis=1))[:2]
-        out[k, :len(on)] = on
-    return out
+    uniq, owners = _mesh_edges(np.asarray(triangles, dtype=np.int64))
+    key = np.sort(np.asarray(edges, dtype=np.int64).reshape(-1, 2), axis=1)
+    width = int(uniq.max(initial=0)) + 1  # one integer per vertex pair, in uniq's order
+    at = np.searchsorted(uniq[:, 0] * width + uniq[:, 1], key[:, 0] * width + key[:, 1])
+    return owners[at]
 
 
 def _chains(edges, labels):
