@@ -1,11 +1,15 @@
+from dataclasses import replace
+
 import numpy as np
 
 from garment_perception.towel.indicators import (
     diagonal_angle_indicator,
     folding_axes,
+    hem_axes,
     inclination_indicator,
     length_indicator,
     outline_indicator,
+    parallel_side_chains,
     parallel_sides_indicator,
     unmirrored_indicator,
 )
@@ -45,6 +49,42 @@ def test_parallel_sides_reads_only_a_towel_that_shows_itself_flat():
     # nothing at G runs against a side at L, directly or mirrored: nothing is read
     assert not parallel_sides_indicator(np.radians([60.0, 20.0]), lower, other, names,
                                         tolerance=tol).any()
+
+
+def test_parallel_side_chains_run_against_a_side_at_l_directly_or_mirrored():
+    lower = Chain(5, 6, (0,), 100.0, "left", 0.5, True, np.radians(-90.0))
+    other = Chain(5, 7, (1,), 150.0, "right", 0.5, True, np.radians(180.0))
+    # against the lower side; against the other side once mirrored in the first (60
+    # degrees); against neither
+    headings = np.radians([60.0, 0.0, 20.0])
+    tol = np.radians(3.0)
+    assert parallel_side_chains(headings, lower, other, tolerance=tol).tolist() == [
+        False, True, False]
+    assert parallel_side_chains(np.radians([90.0, 20.0]), lower, other,
+                                tolerance=tol).tolist() == [True, False]
+    assert parallel_side_chains(np.radians([90.0, 30.0, 150.0]), lower, other, tolerance=tol,
+                                mirrored=False).tolist() == [True, False, False]
+
+
+def test_hems_inside_the_outline_that_run_against_a_side_at_l_are_no_folding_axes():
+    # hanging straight down from G (heading 90 degrees), the sides at L going up-left
+    # and up-right; chains at G holding edges 10 to 15, all but 10 and 14 shared by two
+    # layers
+    lower = Chain(5, 6, (0,), 100.0, "left", 0.8, True, np.radians(-135.0))
+    other = Chain(5, 7, (1,), 150.0, "right", 0.8, True, np.radians(-45.0))
+    headings = [40.0, 45.0, 70.0, 100.0, 117.5, 135.0]
+    chains_g = tuple(Chain(0, 1 + i, (10 + i,), 100.0, "left", 0.5, i in (0, 5),
+                           np.radians(h)) for i, h in enumerate(headings))
+    axes = {e: (0, 1) for e in (11, 12, 13, 15)}
+    kw = {"diagonal": np.radians(90.0), "tolerance": np.radians(3.0)}
+    # inside the outline: 45 runs against the lower side, 100 mirrored in 117.5 against
+    # the other one (hems); 70 runs against neither; 135 runs against the other side
+    # but on the outline, where a fold may lie along a side
+    assert hem_axes(axes, chains_g, (lower, other), **kw) == {11, 13}
+    assert hem_axes(axes, chains_g, (lower, other), mirrored=False, **kw) == {11}
+    # the sides at L not at a right angle: nothing is shown, every axis stays
+    bent = replace(other, heading=np.radians(-25.0))
+    assert hem_axes(axes, chains_g, (lower, bent), **kw) == frozenset()
 
 
 def test_folding_axes_are_edges_two_layers_share():

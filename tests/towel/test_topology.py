@@ -1,7 +1,15 @@
 import numpy as np
 import pytest
 
+from garment_perception.bench.towel import (
+    score_arrangement,
+    score_topology,
+    side_names,
+    without_kinds,
+)
 from garment_perception.errors import TowelTopologyError
+from garment_perception.sim.layered import layered_towel
+from garment_perception.towel import topology as topology_module
 from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
 from garment_perception.towel.indicators import (
     FOLD,
@@ -118,6 +126,24 @@ def test_a_fold_on_the_outline_at_g_is_told_from_a_side_on_a_flat_towel(front):
         assert wrong[tuple(np.round(px["A2"]))] == FOLD
     else:
         assert wrong[tuple(np.round(px["F"]))] == SIDE_AT_GRASP
+
+
+@pytest.mark.parametrize("seed", [[10, 28], [10, 48]])
+def test_a_hem_two_layers_share_is_no_fold_on_a_flat_towel(seed, monkeypatch):
+    # one fold through G: [10, 28] a flap folded in front, whose turned hem lies on the
+    # cloth behind; [10, 48] a flap folded behind, peeking out past the front layer's hem
+    towel = layered_towel(np.random.default_rng(seed))
+    assert towel.folds == 1
+    graph, names = without_kinds(towel.graph), side_names(towel.meta())
+    t = towel_topology(graph)
+    assert set(folding_axes(t.layers)) - t.folds  # shared, yet not taken for a fold
+    row = score_topology(t, towel.graph, names)
+    assert row["grasp_chains_correct"] == row["grasp_chains"] == 3
+    assert score_arrangement(t, towel.meta()) is True  # the flap on its true half
+    # the report's rule alone (every shared edge a fold) names the hem a fold
+    monkeypatch.setattr(topology_module, "hem_axes", lambda *a, **k: frozenset())
+    old = towel_topology(graph)
+    assert score_topology(old, towel.graph, names)["grasp_chains_correct"] < 3
 
 
 def test_named_sides_put_a_layer_on_their_half():

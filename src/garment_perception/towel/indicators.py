@@ -15,7 +15,10 @@ Rules (hard, report 3.3.2):
 - :func:`opposite_sides` -- two layers hanging from the grasp point that are neighbours
   in the hanging towel across a folding axis lie on opposite halves;
 - beyond the report, :func:`known_folds` -- an edge the graph labels as a fold is a fold
-  (when the graph says; the depth front end does not).
+  (when the graph says; the depth front end does not);
+- beyond the report, :func:`hem_axes` -- where the towel shows itself flat, an edge two
+  layers share inside the outline that runs against a side at ``L`` is the hem of the
+  layer in front, not a fold (the two layers stay neighbours).
 
 Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
 
@@ -57,12 +60,14 @@ __all__ = [
     "diagonal_angle_indicator",
     "diagonal_layer",
     "folding_axes",
+    "hem_axes",
     "inclination_indicator",
     "known_folds",
     "length_indicator",
     "lowest_length_indicator",
     "opposite_sides",
     "outline_indicator",
+    "parallel_side_chains",
     "parallel_sides_indicator",
     "single_side_indicator",
     "unmirrored_indicator",
@@ -234,6 +239,101 @@ def length_indicator(lengths: np.ndarray, names: np.ndarray) -> np.ndarray:
                                    np.where(up_min > side_max, -1.0, 0.0)), 0.0)
 
 
+def _runs_against(headings: np.ndarray, side: Chain, tolerance: float) -> tuple:
+    """Which chains at G run against a side at L: ``(direct (k,), mirrored (k, k))``.
+
+    ``mirrored[i, j]``: chain ``i`` mirrored in chain ``j`` does (never ``i == j``).
+    Running against means pointing the opposite way within ``tolerance`` radians (a
+    rectangle's opposite sides, walked away from opposite corners). O(k^2).
+    """
+    def against(heading):
+        return np.abs(np.angle(np.exp(1j * (heading - np.pi)))) <= tolerance
+
+    direct = against(headings - side.heading)
+    mirrored = against(2 * headings[None, :] - headings[:, None] - side.heading)
+    np.fill_diagonal(mirrored, False)
+    return direct, mirrored
+
+
+def _square_at_lowest(lower: Chain | None, other: Chain | None, tolerance: float) -> bool:
+    """Whether the two sides at L meet at a right angle (within ``tolerance`` radians)."""
+    return lower is not None and other is not None and abs(abs(np.angle(
+        np.exp(1j * (lower.heading - other.heading)))) - np.pi / 2) <= tolerance
+
+
+def parallel_side_chains(headings: np.ndarray, lower: Chain | None, other: Chain | None,
+                         *, tolerance: float, mirrored: bool = True) -> np.ndarray:
+    """Tell which chains at G the rectangle's parallel sides show to be sides.
+
+    Where the two sides at L meet at a right angle, a chain at G that runs against one
+    of them (directly, or mirrored in another chain at G: a flap's turned hem) is a side
+    of the towel seen flat (see :func:`parallel_sides_indicator`); nothing is shown
+    otherwise. Which side at L is the lower one does not matter here. With
+    ``mirrored=False`` only the chains that run directly against one count (sides of
+    the diagonal layer, as it hangs).
+
+    Returns
+    -------
+    ndarray of shape (k,), bool
+
+    Notes
+    -----
+    O(k^2).
+    """
+    shown = np.zeros(len(headings), dtype=bool)
+    if not _square_at_lowest(lower, other, tolerance):
+        return shown
+    for side in (lower, other):
+        direct, turned = _runs_against(headings, side, tolerance)
+        shown |= direct | (mirrored & turned.any(axis=1))
+    return shown
+
+
+def hem_axes(axes: dict, chains_g: tuple, chains_l: tuple, *, diagonal: float,
+             tolerance: float, mirrored: bool = True) -> frozenset:
+    """Return the folding axes that are hems: edges of chains at G shown to be sides.
+
+    Beyond the report. Two layers seen side by side share an edge where they were folded
+    apart, but also where a layer in front ends over the one behind it (a flap folded
+    over in front ends at its turned hem; a flap folded behind peeks out past the front
+    layer's hem). Where the towel shows itself flat, a chain at G that runs against a
+    side at L (:func:`parallel_side_chains`) is such a hem, so its edges are no folding
+    axis. On the layered development sets (seeds 0 and 10) 82 of 209 folding axes were
+    hems.
+
+    Parameters
+    ----------
+    axes : dict
+        :func:`folding_axes`.
+    chains_g, chains_l : tuple of Chain
+        The chains at G and at L.
+    diagonal : float
+        Radians: the image direction from G to L. A chain at G lies inside the outline
+        when others leave G on both sides of it (on the outline, a shared edge may be a
+        fold that happens to lie along a side: it is kept).
+    tolerance : float
+        Radians.
+    mirrored : bool, default True
+        Also the chains that run against a side at L mirrored in another chain at G (a
+        flap's turned hems); False: only those that run directly against one (the
+        diagonal layer's own sides).
+
+    Returns
+    -------
+    frozenset of int
+        Edge ids.
+    """
+    outer = [c for c in chains_l if c.outer]
+    if len(outer) != 2 or not chains_g:
+        return frozenset()
+    headings = np.array([c.heading for c in chains_g])
+    shown = parallel_side_chains(headings, *outer, tolerance=tolerance, mirrored=mirrored)
+    turn = np.angle(np.exp(1j * (headings - diagonal)))
+    inside = (turn > turn.min()) & (turn < turn.max())
+    return frozenset(e for c, s in zip(chains_g, shown & inside, strict=True) if s
+                     for e in c.edges if e in axes)
+
+
 def parallel_sides_indicator(headings: np.ndarray, lower: Chain | None,
                              other: Chain | None, names: np.ndarray, *,
                              tolerance: float) -> np.ndarray:
@@ -271,27 +371,16 @@ def parallel_sides_indicator(headings: np.ndarray, lower: Chain | None,
     -----
     O(n k^2).
     """
-    if lower is None or other is None or abs(abs(np.angle(
-            np.exp(1j * (lower.heading - other.heading)))) - np.pi / 2) > tolerance:
+    if not parallel_side_chains(headings, lower, other, tolerance=tolerance).any():
         return np.zeros(len(names))
-
-    def against(heading):
-        return np.abs(np.angle(np.exp(1j * (heading - np.pi)))) <= tolerance
-
     folds = names == _FOLD
     runs = np.zeros(names.shape, dtype=bool)  # runs against a side at L
     agrees = np.zeros(names.shape, dtype=bool)  # ... and is read as that side
-    shown = False
     for name, side in ((_UP, lower), (_SIDE, other)):
-        direct = against(headings - side.heading)
-        mirrored = against(2 * headings[None, :] - headings[:, None] - side.heading)
-        np.fill_diagonal(mirrored, False)  # [i, j]: chain i mirrored in chain j
-        shown = shown or bool(direct.any() or mirrored.any())
+        direct, mirrored = _runs_against(headings, side, tolerance)
         right = direct[None, :] | (folds[:, None, :] & mirrored[None, :, :]).any(axis=2)
         runs |= right
         agrees |= right & (names == name)
-    if not shown:
-        return np.zeros(len(names))
     votes = np.where(runs, np.where(agrees, 1.0, -1.0), np.where(folds, 0.0, -1.0))
     n = (runs | ~folds).sum(axis=1)
     return np.where(n > 0, votes.sum(axis=1) / np.maximum(n, 1), 0.0)

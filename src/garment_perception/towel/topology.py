@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
@@ -46,6 +47,7 @@ from garment_perception.towel.indicators import (
     diagonal_angle_indicator,
     diagonal_layer,
     folding_axes,
+    hem_axes,
     inclination_indicator,
     known_folds,
     length_indicator,
@@ -235,8 +237,9 @@ class TowelTopology:
     diagonal : int or None
         Index in ``layers`` of the layer holding the diagonal.
     folds : frozenset of int
-        Edge ids that are folds: folding axes (shared by two layers) and the edges the
-        graph labels as folds (:func:`~.indicators.known_folds`).
+        Edge ids that are folds: folding axes (shared by two layers) but for the hems
+        among them (:func:`~.indicators.hem_axes`), and the edges the graph labels as
+        folds (:func:`~.indicators.known_folds`).
     chains_at_grasp, chains_at_lowest : tuple of Chain
     configurations : list of TowelConfiguration
         Best first.
@@ -284,7 +287,8 @@ class TowelTopology:
                 "arrangement_ties": self.arrangement_ties}
 
 
-def named_halves(layers: list, configuration: TowelConfiguration) -> dict:
+def named_halves(layers: list, configuration: TowelConfiguration, *,
+                 unowned: frozenset = frozenset()) -> dict:
     """Return the half of the unfolded towel each layer's named sides put it on.
 
     The lower side and the side at the grasp point lie on the lower side's half (the
@@ -292,13 +296,17 @@ def named_halves(layers: list, configuration: TowelConfiguration) -> dict:
     the upper side and the side at the lowest point on the other. A layer holding edges
     named as sides of one half only is on that half: ``{layer index: "left" or
     "right"}`` (layers with no named side, or sides of both halves, are left out).
+    Edges in ``unowned`` name no layer's half: a hem of the diagonal layer, as it hangs,
+    that a flap behind shares with it (:func:`~.indicators.hem_axes` with
+    ``mirrored=False``) belongs to the diagonal layer alone.
     """
     other = _RIGHT if configuration.lower_on == _LEFT else _LEFT
     half_of = {LOWER: configuration.lower_on, SIDE_AT_GRASP: configuration.lower_on,
                UPPER: other, SIDE_AT_LOWEST: other}
     out = {}
     for i, layer in enumerate(layers):
-        halves = {half_of.get(configuration.edge_sides.get(e)) for e in layer.edges} - {None}
+        halves = {half_of.get(configuration.edge_sides.get(e))
+                  for e in set(layer.edges) - unowned} - {None}
         if len(halves) == 1:
             out[i] = halves.pop()
     return out
@@ -507,7 +515,6 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     layers = decompose_layers(g, corner_angle=p.corner_angle, max_corners=p.layer_corners)
     axes = folding_axes(layers)
     known = known_folds(g)
-    folds = frozenset(axes) | known
     links = _sides(g, np.radians(p.corner_angle))
     diag = lowest.xy - g.junction(grasp).xy
     diag = diag / np.hypot(*diag)
@@ -515,6 +522,12 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     chains_g = _chains(g, links, grasp, diag, G, p.reach, p.corner_angle, known)
     chains_l = _chains(g, links, lowest.id, diag, G, p.reach, p.corner_angle, known,
                        np.radians(p.side_angle))
+    # the layers sharing a hem are still neighbours on the unfolded towel (the flap in
+    # front and the layer it lies on were folded apart along the fold behind it), but
+    # the hem is no fold
+    hems = partial(hem_axes, axes, chains_g, chains_l, diagonal=float(np.arctan2(*diag[::-1])),
+                   tolerance=np.radians(p.parallel_tolerance))
+    folds = (frozenset(axes) - hems()) | known
     apart = []
     for a, b in opposite_sides(layers, axes, grasp):
         ca = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[a].edges)]
@@ -526,7 +539,8 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     arrangements, arrangement_ties = arrange_layers(
         [layer.polygon(g) for layer in layers], diagonal, fold_pairs=set(axes.values()),
         apart=opposite_sides(layers, axes, grasp), grasp_xy=G, lowest_xy=lowest.xy,
-        named_halves=named_halves(layers, configurations[0]) if configurations else None,
+        named_halves=named_halves(layers, configurations[0], unowned=hems(mirrored=False))
+        if configurations else None,
         weights=p.weights, keep=keep)
     return TowelTopology(g, grasp, lowest.id, layers, diagonal, folds, chains_g, chains_l,
                          configurations, ties, arrangements, arrangement_ties)
