@@ -275,6 +275,15 @@ def test_cli_towel_bad_input_is_one_line(tmp_path):
     one_line_error(runner.invoke(app, ["towel", str(tmp_path / "g.json"), "--from-graph"]))
 
 
+def test_cli_towel_reads_a_json_file_as_an_edge_graph(tmp_path):
+    graph = FIXTURES / "towel-corner-0000" / "edge_graph.json"
+    r = runner.invoke(app, ["towel", str(graph), "--json"])  # no --from-graph needed
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.output)["topology"]["configurations"]
+    assert "--mask and --up are for a depth image" in one_line_error(
+        runner.invoke(app, ["towel", str(graph), "--up", "0,-1,0"]))
+
+
 def test_cli_towel_reads_a_mask_and_refuses_a_wrong_one(tmp_path):
     depth, mask = tmp_path / "towel.png", tmp_path / "mask.png"
     arm = _with_arm(_flat_towel())

@@ -35,8 +35,8 @@ def _mask(image: np.ndarray) -> np.ndarray:
 @_one_line_errors
 def towel_command(
     depth: Path = typer.Argument(..., help="Depth image of a towel hanging from one corner "
-                                 "(16-bit PNG in mm, or .npy in metres), or with "
-                                 "--from-graph an edge graph (JSON)."),
+                                 "(16-bit PNG in mm, or .npy in metres), or an edge "
+                                 "graph (a .json file, or any file with --from-graph)."),
     intrinsics: Path = typer.Option(None, "--intrinsics", help="Camera intrinsics JSON "
                                     "({\"K\": ...} or fx, fy, cx, cy): 3D grasp points."),
     grasp: str = typer.Option(None, help="Where the towel is held, X,Y pixels (default: "
@@ -49,7 +49,8 @@ def towel_command(
                            "frame, X,Y,Z (default: the camera is upright, 0,-1,0); a "
                            "rolled camera's image is read turned upright."),
     from_graph: bool = typer.Option(False, "--from-graph", help="DEPTH is an edge graph "
-                                    "(JSON, garment-perception/towel-edge-graph/1)."),
+                                    "(JSON, garment-perception/towel-edge-graph/1; "
+                                    "implied by a .json name)."),
     json_out: bool = typer.Option(False, "--json", help="Print the result as JSON."),
     out: Path = typer.Option(None, help="Write the picture here (towel.png)."),
 ):
@@ -60,6 +61,7 @@ def towel_command(
     from garment_perception.towel import analyse_edge_graph, analyse_towel, read_edge_graph
 
     K = read_intrinsics(intrinsics) if intrinsics is not None else None
+    from_graph = from_graph or depth.suffix.lower() == ".json"
     if from_graph and (mask is not None or up is not None):
         raise BadImageError("--mask and --up are for a depth image, not for an edge graph")
     if from_graph:
