@@ -155,6 +155,9 @@ def test_named_sides_put_a_layer_on_their_half():
               Layer((0, 1, 2), (5, 9)), Layer((0, 1, 2), (2, 3))]
     # the last holds sides of both halves, the third none
     assert named_halves(layers, config) == {0: "right", 1: "left"}
+    # edge 2 a hem of the diagonal layer that the last layer only shares with it
+    assert named_halves(layers, config, unowned=frozenset({2})) == {
+        0: "right", 1: "left", 3: "left"}
 
 
 def test_a_graph_that_does_not_hang_is_an_error():
