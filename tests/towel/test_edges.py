@@ -7,7 +7,12 @@ from garment_perception.bench.towel import edge_agreement, run_edge_benchmark
 from garment_perception.errors import InvalidDepthError
 from garment_perception.imaging import read_image
 from garment_perception.towel import read_edge_graph
-from garment_perception.towel.edges import detect_towel_edges, hough_segments, piece_polyline
+from garment_perception.towel.edges import (
+    detect_towel_edges,
+    edge_rise,
+    hough_segments,
+    piece_polyline,
+)
 
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "sim"
 
@@ -130,3 +135,20 @@ def test_hough_output_is_always_n_by_4():
 def test_no_towel_in_view_is_a_clear_error():
     with pytest.raises(InvalidDepthError):
         detect_towel_edges(np.zeros((30, 30), np.uint16))
+
+
+def test_edge_rise_tells_a_fold_from_a_hem_on_a_tilted_sheet():
+    # a sheet tilted in depth (1 mm per pixel) ending at x = 60; behind it, background
+    x = np.arange(100, dtype=float)
+    sheet = np.tile(np.where(x < 60, 1.0 + 0.001 * x, 0.0), (50, 1))
+    edge = np.array([[60.0, 5.0], [60.0, 45.0]])
+    assert abs(edge_rise(sheet, edge)) < 1e-6  # a hem: the sheet is flat to its end
+    fold = sheet.copy()
+    fold[:, 57:60] += [0.001, 0.003, 0.006]  # turning away over its last 3 pixels
+    assert abs(edge_rise(fold, edge) - 0.006) < 1e-6
+    # an edge drawn the other way, or with cloth further back behind it, reads the same
+    assert abs(edge_rise(fold, edge[::-1]) - 0.006) < 1e-6
+    fold[:, 60:] = 1.5
+    assert abs(edge_rise(fold, edge) - 0.006) < 1e-6
+    assert np.isnan(edge_rise(np.zeros((50, 100)), edge))  # no depth
+    assert np.isnan(edge_rise(sheet, edge[:1]))  # no length

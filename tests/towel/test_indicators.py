@@ -4,6 +4,7 @@ import numpy as np
 
 from garment_perception.towel.indicators import (
     diagonal_angle_indicator,
+    fold_profile_indicator,
     folding_axes,
     hem_axes,
     inclination_indicator,
@@ -85,6 +86,17 @@ def test_hems_inside_the_outline_that_run_against_a_side_at_l_are_no_folding_axe
     # the sides at L not at a right angle: nothing is shown, every axis stays
     bent = replace(other, heading=np.radians(-25.0))
     assert hem_axes(axes, chains_g, (lower, bent), **kw) == frozenset()
+
+
+def test_the_fold_profile_reads_a_chain_the_cloth_bends_away_at_as_a_fold():
+    rises = np.array([0.004, 0.0, np.nan])  # fold-like, hem-like, not measured
+    names = np.array([[2, 0, 1], [0, 2, 1], [2, 2, 2], [0, 1, 2]])  # NAMES_AT_GRASP
+    got = fold_profile_indicator(rises, names, rise=0.001)
+    f = np.tanh(3.0)  # the evidence of the first; the second's is -tanh(1)
+    assert np.allclose(got, [(f + np.tanh(1)) / 3, (-f - np.tanh(1)) / 3,
+                             (f - np.tanh(1)) / 3, (-f + np.tanh(1)) / 3])
+    assert got[0] == got.max()  # the bent chain a fold, the flat one a side
+    assert not fold_profile_indicator(np.zeros(0), np.zeros((4, 0), int), rise=0.001).any()
 
 
 def test_folding_axes_are_edges_two_layers_share():

@@ -216,7 +216,7 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
     t1 = time.perf_counter()
     detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
     t2 = time.perf_counter()
-    topology = towel_topology(detection.graph, params=params)
+    topology = towel_topology(detection.graph, params=params, depth_m=z)
     seconds = {k: v for k, v in detection.seconds.items() if k != "total"}
     seconds["segmentation"] = seconds.get("segmentation", 0.0) + (t1 - t0)
     warnings = _border_warning(m)
@@ -328,7 +328,8 @@ def analyse_edge_graph(graph: EdgeGraph, *, depth=None, K=None,
         With the grasp pixel set (:func:`~garment_perception.towel.graph.read_edge_graph`
         reads one from JSON).
     depth, K : optional
-        For the proposals' 3D points.
+        For the proposals' 3D points; the depth, in the graph's pixels, also tells folds
+        from hems at the grasp point (:func:`~.indicators.fold_profile_indicator`).
     params : TopologyParameters, optional
 
     Returns
@@ -341,6 +342,6 @@ def analyse_edge_graph(graph: EdgeGraph, *, depth=None, K=None,
         If the graph cannot be read as a hanging towel.
     """
     t0 = time.perf_counter()
-    topology = towel_topology(graph, params=params)
     z = None if depth is None else depth_to_metres(depth)
+    topology = towel_topology(graph, params=params, depth_m=z)
     return _finish(topology, z, K, None if z is None else z > 0, None, (), {}, t0)

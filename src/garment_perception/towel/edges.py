@@ -31,7 +31,7 @@ from garment_perception.towel.graph import (
 from garment_perception.towel.junctions import link_edges
 
 __all__ = ["EdgeParameters", "EdgeDetection", "hough_segments", "piece_polyline",
-           "depth_edge_pixels", "segment_towel", "detect_towel_edges"]
+           "depth_edge_pixels", "segment_towel", "detect_towel_edges", "edge_rise"]
 
 CATEGORIES = (VERTICAL, RIGHT, LEFT, HORIZONTAL)
 
@@ -351,3 +351,107 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
                          {"segmentation": t1 - t0, "edge_pixels": t2 - t1,
                           "hough": t3 - t2, "pieces_and_junctions": t4 - t3,
                           "total": t4 - t0})
+
+
+def edge_rise(depth_m: np.ndarray, polyline: np.ndarray, *, step: float = 3.0,
+              near: tuple = (1, 3), far: tuple = (5, 10)) -> float:
+    """Return how far the cloth bends away from the camera just inside an edge, in metres.
+
+    Beyond the report. A fold is where the cloth turns over: seen from the front, the
+    surface bends away from the camera as it nears the fold, so just inside the edge the
+    depth rises above the surface further in. A hem ends a sheet that stays flat up to
+    it. At points every ``step`` pixels along the edge, the depth is read across it; the
+    nearer side is the cloth the edge bounds. A line fitted to that side's depth ``far``
+    pixels in is extrapolated to ``near`` pixels in, and the point's rise is the largest
+    excess of the depth there over the line. The edge's rise is the median over its
+    points.
+
+    On the true edges of the simulated development towels (exact depth, 835 hems and 748
+    folds) the median rise was 1.5 mm at folds and 0.5 mm at hems (area under the ROC
+    curve 0.68): evidence to weigh, not a label
+    (:func:`~garment_perception.towel.indicators.fold_profile_indicator`).
+
+    Parameters
+    ----------
+    depth_m : ndarray of shape (H, W)
+        Depth in metres; 0 or NaN where nothing was measured.
+    polyline : ndarray of shape (n, 2)
+        The edge, ``(x, y)`` pixels.
+    step : float, default 3
+        Pixels between the points read.
+    near, far : tuple of int
+        Pixel offsets from the edge (first and last, inclusive) where the rise is read
+        and where the surface is fitted.
+
+    Returns
+    -------
+    float
+        Metres; NaN when no point has enough depth on its near side.
+
+    Notes
+    -----
+    O(n) in the edge's length.
+
+    Examples
+    --------
+    A sheet 1 m away whose last 3 pixels before its edge (x = 50) bend away by 4 mm:
+
+    >>> z = np.zeros((40, 80))
+    >>> z[:, :50] = 1.0
+    >>> z[:, 47:50] += [0.001, 0.002, 0.004]
+    >>> edge = np.array([[50.0, 5.0], [50.0, 35.0]])
+    >>> round(edge_rise(z, edge) * 1000, 1)
+    4.0
+    >>> z[:, 47:50] = 1.0  # a hem: flat up to the edge
+    >>> round(edge_rise(z, edge) * 1000, 1)
+    0.0
+    """
+    p = np.asarray(polyline, dtype=np.float64)
+    run = np.r_[0.0, np.cumsum(np.hypot(*np.diff(p, axis=0).T))]
+    if len(p) < 2 or run[-1] < step:
+        return float("nan")
+    t = np.arange(0.0, run[-1] + 1e-9, step)
+    pts = np.c_[np.interp(t, run, p[:, 0]), np.interp(t, run, p[:, 1])]
+    tangent = np.gradient(pts, axis=0)
+    tangent /= np.maximum(np.hypot(*tangent.T), 1e-12)[:, None]
+    normal = np.c_[-tangent[:, 1], tangent[:, 0]]
+    offsets = np.arange(-far[1], far[1] + 1)
+    q = pts[:, None, :] + offsets[None, :, None] * normal[:, None, :]
+    h, w = depth_m.shape
+    xi = np.clip(np.round(q[..., 0]).astype(int), 0, w - 1)
+    yi = np.clip(np.round(q[..., 1]).astype(int), 0, h - 1)
+    profile = np.asarray(depth_m[yi, xi], dtype=np.float64)  # (points, offsets)
+    profile[~(profile > 0)] = np.nan  # 0 and NaN: nothing measured
+    back = _row_nanmedian(profile[:, offsets <= -near[1]])
+    front = _row_nanmedian(profile[:, offsets >= near[1]])
+    flip = np.isnan(front) | (back < front)  # the nearer side is the cloth
+    profile = np.where(flip[:, None], profile[:, ::-1], profile)
+    fit = (offsets >= far[0]) & (offsets <= far[1])
+    x, y = offsets[fit].astype(np.float64), profile[:, fit]
+    ok = np.isfinite(y)
+    n = ok.sum(axis=1)
+    y = np.where(ok, y, 0.0)
+    sx, sy, sxx, sxy = (ok * x).sum(axis=1), y.sum(axis=1), (ok * x * x).sum(axis=1), \
+        (x * y).sum(axis=1)
+    den = n * sxx - sx * sx
+    fitted = (n >= 4) & (den > 0)
+    slope = (n * sxy - sx * sy) / np.where(fitted, den, 1.0)
+    intercept = (sy - slope * sx) / np.maximum(n, 1)
+    at = (offsets >= near[0]) & (offsets <= near[1])
+    excess = profile[:, at] - (slope[:, None] * offsets[at] + intercept[:, None])
+    excess = np.where(fitted[:, None] & np.isfinite(excess), excess, -np.inf).max(axis=1)
+    rise = _row_nanmedian(np.where(np.isfinite(excess), excess, np.nan)[None, :])[0]
+    return float(rise)
+
+
+def _row_nanmedian(a: np.ndarray) -> np.ndarray:
+    """Median of each row, NaNs left out (NaN for a row of NaNs). O(r c log c).
+
+    ``numpy.nanmedian`` takes a slow path on small rows; sorting puts NaNs last.
+    """
+    s = np.sort(a, axis=1)
+    n = np.isfinite(s).sum(axis=1)
+    lo, hi = np.maximum((n - 1) // 2, 0), np.maximum(n // 2, 0)
+    rows = np.arange(len(s))
+    out = 0.5 * (s[rows, lo] + s[rows, hi]) if s.shape[1] else np.full(len(s), np.nan)
+    return np.where(n > 0, out, np.nan)

@@ -36,7 +36,9 @@ Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
 - :func:`length_indicator` -- the upper side is the shorter one at ``G``;
 - beyond the report, :func:`parallel_sides_indicator` -- where the towel shows itself
   hanging as flat layers, a side at ``G`` runs against the opposite side at ``L``
-  (directly, or mirrored in a fold through ``G``), and a chain that does not is a fold.
+  (directly, or mirrored in a fold through ``G``), and a chain that does not is a fold;
+- beyond the report, :func:`fold_profile_indicator` -- with depth, a chain at ``G``
+  along which the cloth bends away from the camera just inside it is a fold.
 """
 
 from __future__ import annotations
@@ -59,6 +61,7 @@ __all__ = [
     "UPPER",
     "diagonal_angle_indicator",
     "diagonal_layer",
+    "fold_profile_indicator",
     "folding_axes",
     "hem_axes",
     "inclination_indicator",
@@ -237,6 +240,39 @@ def length_indicator(lengths: np.ndarray, names: np.ndarray) -> np.ndarray:
     both = up.any(axis=1) & side.any(axis=1)
     return np.where(both, np.where(up_max < side_min, 1.0,
                                    np.where(up_min > side_max, -1.0, 0.0)), 0.0)
+
+
+def fold_profile_indicator(rises: np.ndarray, names: np.ndarray, *,
+                           rise: float) -> np.ndarray:
+    """Score the chains at G by how the cloth bends next to them (beyond the report).
+
+    A fold is where the cloth turns over, so just inside it the cloth bends away from the
+    camera; a hem ends a sheet that stays flat up to it
+    (:func:`~garment_perception.towel.edges.edge_rise`). Each chain's evidence is
+    ``tanh((r - rise) / rise)`` for its rise ``r`` (positive: fold-like); it scores that
+    if read as a fold and minus that if read as a side, and the indicator is the mean (a
+    chain not measured, NaN, scores 0; 0 without chains). It reads the depth the outline
+    indicator cannot: that one takes every outline chain at G for a side, and on the
+    simulated towels about half of them are folds.
+
+    Parameters
+    ----------
+    rises : ndarray of shape (k,)
+        The chains' rises in metres.
+    names : ndarray of shape (n, k), int
+        As in :func:`inclination_indicator`.
+    rise : float
+        Metres: the rise between a hem's and a fold's
+        (:attr:`~garment_perception.towel.topology.TopologyParameters.fold_rise`).
+
+    Returns
+    -------
+    ndarray of shape (n,)
+    """
+    if not names.shape[1]:
+        return np.zeros(len(names))
+    evidence = np.nan_to_num(np.tanh((np.asarray(rises, float) - rise) / rise))
+    return np.where(names == _FOLD, evidence[None, :], -evidence[None, :]).mean(axis=1)
 
 
 def _runs_against(headings: np.ndarray, side: Chain, tolerance: float) -> tuple:

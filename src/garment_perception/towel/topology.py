@@ -35,6 +35,7 @@ import numpy as np
 
 from garment_perception.errors import TowelTopologyError
 from garment_perception.towel.arrangement import arrange_layers
+from garment_perception.towel.edges import edge_rise
 from garment_perception.towel.graph import EdgeGraph
 from garment_perception.towel.indicators import (
     _FOLD,
@@ -46,6 +47,7 @@ from garment_perception.towel.indicators import (
     UPPER,
     diagonal_angle_indicator,
     diagonal_layer,
+    fold_profile_indicator,
     folding_axes,
     hem_axes,
     inclination_indicator,
@@ -164,6 +166,12 @@ class TopologyParameters:
     max_chains : int, default 5
         Chains at the grasp point beyond the longest this many are folds (the
         configurations grow as 3 to the power of this).
+    fold_rise : float, default 0.001
+        Metres: the rise of the cloth just inside a chain at G
+        (:func:`~garment_perception.towel.edges.edge_rise`) between a hem's and a fold's,
+        for :func:`~.indicators.fold_profile_indicator` (read only when
+        :func:`towel_topology` is given depth). Chosen, with the indicator's weight of 3,
+        on the simulated development towels: see BENCHMARKS.md.
     parallel_tolerance : float, default 3
         Degrees: how closely directions must agree for
         :func:`~.indicators.parallel_sides_indicator` (a right angle at L, a side at G
@@ -183,9 +191,11 @@ class TopologyParameters:
     reach: float = 30.0
     weights: dict = field(default_factory=lambda: {
         "diagonal_angle": 1.0, "lowest_length": 0.5, "single_side": 0.5, "inclination": 0.5,
-        "unmirrored": 0.5, "outline": 1.0, "length": 0.25, "parallel_sides": 2.0})
+        "unmirrored": 0.5, "outline": 1.0, "length": 0.25, "parallel_sides": 2.0,
+        "fold_profile": 3.0})
     tie: float = 1e-9
     max_chains: int = 5
+    fold_rise: float = 0.001
     parallel_tolerance: float = 3.0
 
 
@@ -366,7 +376,7 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
 
 def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
                         params: TopologyParameters, *, apart: tuple = (),
-                        keep: int = 20) -> tuple:
+                        rises: np.ndarray | None = None, keep: int = 20) -> tuple:
     """Enumerate the configurations, apply the rules and score them by the indicators.
 
     Parameters
@@ -380,6 +390,9 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
     apart : tuple of (int, int)
         Pairs of indices into ``chains_g`` that must not be the same side (they bound
         two layers on opposite halves: :func:`~.indicators.opposite_sides`).
+    rises : ndarray of shape (k,), optional
+        Each chain at G's rise in metres (:func:`~garment_perception.towel.edges.edge_rise`),
+        for :func:`~.indicators.fold_profile_indicator`; without, it is 0.
     keep : int, default 20
         How many of the best configurations to return.
 
@@ -405,7 +418,9 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
     headings = np.array([c.heading for c in chains_g])
     outer = np.array([c.outer for c in chains_g], dtype=bool)
     shared = {"outline": outline_indicator(outer, names),
-              "length": length_indicator(lengths, names)}
+              "length": length_indicator(lengths, names),
+              "fold_profile": np.zeros(len(names)) if rises is None else
+              fold_profile_indicator(rises, names, rise=params.fold_rise)}
     scored = []  # (lower_on, lower, other, indicators of shape (n,) each)
     for lower_on in (_LEFT, _RIGHT):
         lower = next((c for c in outer_l if c.side == lower_on), None)
@@ -452,7 +467,7 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
 
 
 def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None,
-                   keep: int = 20) -> TowelTopology:
+                   depth_m: np.ndarray | None = None, keep: int = 20) -> TowelTopology:
     """Read a hanging towel's edge graph as layers placed on the unfolded towel.
 
     Parameters
@@ -461,6 +476,9 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
         Edges and junctions (from the depth front end or given by hand), with the grasp
         pixel set.
     params : TopologyParameters, optional
+    depth_m : ndarray of shape (H, W), optional
+        Depth in metres, in the graph's pixels: how the cloth bends next to each chain at
+        G tells folds from hems (:func:`~.indicators.fold_profile_indicator`).
     keep : int, default 20
         Configurations kept in the answer (best first).
 
@@ -533,8 +551,12 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
         ca = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[a].edges)]
         cb = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[b].edges)]
         apart += [(i, k) for i in ca for k in cb if i != k]
+    rises = None if depth_m is None else np.array(  # a labelled chain needs no evidence
+        [np.nan if all(g.edge(e).kind for e in c.edges) else
+         edge_rise(depth_m, np.vstack([g.edge(e).polyline for e in c.edges]))
+         for c in chains_g])
     configurations, ties = rank_configurations(chains_g, chains_l, folds, p,
-                                               apart=tuple(apart), keep=keep)
+                                               apart=tuple(apart), rises=rises, keep=keep)
     diagonal = diagonal_layer(layers, lowest.id)
     arrangements, arrangement_ties = arrange_layers(
         [layer.polygon(g) for layer in layers], diagonal, fold_pairs=set(axes.values()),
