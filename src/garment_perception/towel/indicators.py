@@ -268,6 +268,10 @@ def fold_profile_indicator(rises: np.ndarray, names: np.ndarray, *,
     Returns
     -------
     ndarray of shape (n,)
+
+    Notes
+    -----
+    O(n k).
     """
     if not names.shape[1]:
         return np.zeros(len(names))
@@ -358,6 +362,10 @@ def hem_axes(axes: dict, chains_g: tuple, chains_l: tuple, *, diagonal: float,
     -------
     frozenset of int
         Edge ids.
+
+    Notes
+    -----
+    O(k^2) for k chains at G.
     """
     outer = [c for c in chains_l if c.outer]
     if len(outer) != 2 or not chains_g:
