@@ -25,6 +25,7 @@ from garment_perception.towel.topology import (
     Chain,
     TopologyParameters,
     TowelConfiguration,
+    _chain_polyline,
     named_halves,
     towel_topology,
 )
@@ -144,6 +145,17 @@ def test_a_hem_two_layers_share_is_no_fold_on_a_flat_towel(seed, monkeypatch):
     monkeypatch.setattr(topology_module, "hem_axes", lambda *a, **k: frozenset())
     old = towel_topology(graph)
     assert score_topology(old, towel.graph, names)["grasp_chains_correct"] < 3
+
+
+def test_a_chain_s_points_run_in_order_from_its_start():
+    # two edges from junction 0 to 2 through 1, the second drawn backwards
+    e0 = TowelEdge(0, np.array([[0.0, 0.0], [10.0, 0.0]]), (0, 1))
+    e1 = TowelEdge(1, np.array([[30.0, 0.0], [20.0, 0.0], [10.0, 0.0]]), (2, 1))
+    g = EdgeGraph((e0, e1), (Junction(0, e0.polyline[0], (0,)),
+                             Junction(1, e0.polyline[1], (0, 1)),
+                             Junction(2, e1.polyline[0], (1,))))
+    chain = Chain(0, 2, (0, 1), 30.0, "left", 0.0, True)
+    assert _chain_polyline(g, chain)[:, 0].tolist() == [0, 10, 10, 20, 30]
 
 
 def test_named_sides_put_a_layer_on_their_half():

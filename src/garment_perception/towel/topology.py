@@ -324,6 +324,17 @@ def named_halves(layers: list, configuration: TowelConfiguration, *,
 
 # --- the analysis ----------------------------------------------------------------------
 
+def _chain_polyline(graph: EdgeGraph, chain: Chain) -> np.ndarray:
+    """Return a chain's points in order from its start, each edge turned to run on."""
+    j, parts = chain.start, []
+    for e in chain.edges:
+        edge = graph.edge(e)
+        forward = edge.junctions[0] == j
+        parts.append(edge.polyline if forward else edge.polyline[::-1])
+        j = edge.junctions[1] if forward else edge.junctions[0]
+    return np.vstack(parts)
+
+
 def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
             grasp_xy: np.ndarray, reach: float, corner_angle: float,
             labelled_folds: frozenset = frozenset(), side_angle: float = 0.0) -> tuple:
@@ -553,7 +564,7 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
         apart += [(i, k) for i in ca for k in cb if i != k]
     rises = None if depth_m is None else np.array(  # a labelled chain needs no evidence
         [np.nan if all(g.edge(e).kind for e in c.edges) else
-         edge_rise(depth_m, np.vstack([g.edge(e).polyline for e in c.edges]))
+         edge_rise(depth_m, _chain_polyline(g, c))
          for c in chains_g])
     configurations, ties = rank_configurations(chains_g, chains_l, folds, p,
                                                apart=tuple(apart), rises=rises, keep=keep)
