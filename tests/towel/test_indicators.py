@@ -7,6 +7,7 @@ from garment_perception.towel.indicators import (
     fold_profile_indicator,
     folding_axes,
     hem_axes,
+    hidden_sides_at_grasp,
     inclination_indicator,
     length_indicator,
     outline_indicator,
@@ -86,6 +87,35 @@ def test_hems_inside_the_outline_that_run_against_a_side_at_l_are_no_folding_axe
     # the sides at L not at a right angle: nothing is shown, every axis stays
     bent = replace(other, heading=np.radians(-25.0))
     assert hem_axes(axes, chains_g, (lower, bent), **kw) == frozenset()
+
+
+def test_chains_at_g_are_folds_when_no_side_at_g_shows_on_a_flat_towel():
+    # hanging straight down from G to L 300 px below, the sides at L going up-left and
+    # up-right (the rectangle's are 212 px long): a side at G would leave G at 45 or 135
+    # degrees (or mirrored in a fold through G)
+    diagonal = np.array([0.0, 300.0])
+    lower = Chain(5, 6, (0,), 100.0, "left", 0.8, True, np.radians(-135.0))
+    other = Chain(5, 7, (1,), 150.0, "right", 0.8, True, np.radians(-45.0))
+    folded = tuple(Chain(0, 1 + i, (10 + i,), 100.0, "left", 0.5, True, np.radians(h))
+                   for i, h in enumerate([60.0, 110.0]))
+    kw = {"straight": True, "tolerance": np.radians(3.0)}
+    assert hidden_sides_at_grasp(folded, (lower, other), diagonal, **kw) == {10, 11}
+    # a side in view (130 mirrored in 87.5 runs against the lower side; or directly)
+    for h in (87.5, 45.0):
+        seen = (*folded[:1], replace(folded[1], heading=np.radians(h)),
+                Chain(0, 3, (12,), 100.0, "left", 0.5, True, np.radians(130.0)))
+        assert not hidden_sides_at_grasp(seen, (lower, other), diagonal, **kw)
+    # a side labelled a hem
+    assert not hidden_sides_at_grasp(folded, (lower, other), diagonal,
+                                     hems=frozenset({11}), **kw)
+    # no flat rectangle: bent chains, no right angle at L, a side at L longer than the
+    # rectangle's
+    assert not hidden_sides_at_grasp(folded, (lower, other), diagonal, straight=False,
+                                     tolerance=kw["tolerance"])
+    bent = replace(other, heading=np.radians(-25.0))
+    assert not hidden_sides_at_grasp(folded, (lower, bent), diagonal, **kw)
+    assert not hidden_sides_at_grasp(folded, (lower, replace(other, length=230.0)),
+                                     diagonal, **kw)
 
 
 def test_the_fold_profile_reads_a_chain_the_cloth_bends_away_at_as_a_fold():

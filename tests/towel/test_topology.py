@@ -147,6 +147,29 @@ def test_a_hem_two_layers_share_is_no_fold_on_a_flat_towel(seed, monkeypatch):
     assert score_topology(old, towel.graph, names)["grasp_chains_correct"] < 3
 
 
+@pytest.mark.parametrize("seed", [[10, 5], [0, 39]])
+def test_chains_at_g_are_folds_when_both_sides_at_g_are_folded_away(seed, monkeypatch):
+    # two and three folds through G: every chain at G is a fold line, the sides at G
+    # hang folded out of view, and no chain at G runs against a side at L
+    towel = layered_towel(np.random.default_rng(seed))
+    graph, names = without_kinds(towel.graph), side_names(towel.meta())
+    t = towel_topology(graph)
+    assert set(t.best.chain_sides.values()) == {FOLD}
+    assert score_topology(t, towel.graph, names)["strict_correct"]
+    # without the rule the outline indicator reads an outline fold as a side
+    monkeypatch.setattr(topology_module, "hidden_sides_at_grasp",
+                        lambda *a, **k: frozenset())
+    assert not score_topology(towel_topology(graph), towel.graph, names)["strict_correct"]
+
+
+def test_a_chain_runs_straight_within_its_bend_and_length():
+    line = np.array([[0.0, 0.0], [50.0, 0.4], [100.0, 0.0]])
+    assert topology_module._runs_straight(line, 0.01)
+    assert not topology_module._runs_straight(line, 0.001)
+    assert not topology_module._runs_straight(line, 0.01, length=120.0)
+    assert not topology_module._runs_straight(np.zeros((2, 2)), 0.01)  # no chord
+
+
 def test_a_chain_s_points_run_in_order_from_its_start():
     # two edges from junction 0 to 2 through 1, the second drawn backwards
     e0 = TowelEdge(0, np.array([[0.0, 0.0], [10.0, 0.0]]), (0, 1))

@@ -64,6 +64,7 @@ __all__ = [
     "fold_profile_indicator",
     "folding_axes",
     "hem_axes",
+    "hidden_sides_at_grasp",
     "inclination_indicator",
     "known_folds",
     "length_indicator",
@@ -376,6 +377,66 @@ def hem_axes(axes: dict, chains_g: tuple, chains_l: tuple, *, diagonal: float,
     inside = (turn > turn.min()) & (turn < turn.max())
     return frozenset(e for c, s in zip(chains_g, shown & inside, strict=True) if s
                      for e in c.edges if e in axes)
+
+
+def hidden_sides_at_grasp(chains_g: tuple, chains_l: tuple, diagonal: np.ndarray, *,
+                          straight: bool, tolerance: float, slack: float = 0.02,
+                          hems: frozenset = frozenset()) -> frozenset:
+    """Return the edges of the chains at G when neither side at G is in view.
+
+    Beyond the report. A towel hanging as flat layers shows its sides at G running
+    against the opposite sides at L, directly or mirrored in a fold through G
+    (:func:`parallel_side_chains`). Where the outline alone shows the towel as a flat
+    rectangle (its two sides at L meet at a right angle, run straight, and are no longer
+    than the rectangle's, whose corners are the feet of the perpendiculars from G onto
+    them; every chain at G runs straight too) and yet no chain at G runs so, both sides
+    at G are folded out of view, behind the towel or under a flap, and every chain at G
+    is a fold: the outline there is the line a flap turned over on, which the outline
+    indicator would read as a side. On the layered development sets (seeds 0 and 10) it
+    held on 24 towels, and 53 of their 62 chains at G were folds; the other 9 were upper
+    sides that run against no side at L (turned over more than once), on towels read
+    wrong before as well.
+
+    Parameters
+    ----------
+    chains_g, chains_l : tuple of Chain
+        The chains at G and at L.
+    diagonal : ndarray of shape (2,)
+        The image vector from G to L, in pixels.
+    straight : bool
+        Whether every chain at G and L runs straight (a flat layer's borders do, a
+        sagging cloth's bend).
+    tolerance : float
+        Radians.
+    slack : float, default 0.02
+        How much longer than the rectangle's a side at L may be, as a share of the
+        diagonal.
+    hems : frozenset of int, optional
+        Edges the graph labels as hems: a chain at G made of them is a side in view.
+
+    Returns
+    -------
+    frozenset of int
+        Edge ids: every edge of the chains at G, or none.
+
+    Notes
+    -----
+    O(k^2) for k chains at G.
+    """
+    outer = [c for c in chains_l if c.outer]
+    if not (straight and chains_g and len(outer) == 2
+            and _square_at_lowest(*outer, tolerance)):
+        return frozenset()
+    headings = np.array([c.heading for c in chains_g])
+    if parallel_side_chains(headings, *outer, tolerance=tolerance).any() \
+            or any(hems.issuperset(c.edges) for c in chains_g):
+        return frozenset()
+    # the rectangle's corners at the far ends of the sides at L are the feet of the
+    # perpendiculars from G (its angles are right): no flat side at L is longer
+    rectangle = -np.array([[np.cos(c.heading), np.sin(c.heading)] for c in outer]) @ diagonal
+    if (np.array([c.length for c in outer]) > rectangle + slack * np.hypot(*diagonal)).any():
+        return frozenset()
+    return frozenset(e for c in chains_g for e in c.edges)
 
 
 def parallel_sides_indicator(headings: np.ndarray, lower: Chain | None,

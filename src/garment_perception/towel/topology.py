@@ -50,6 +50,7 @@ from garment_perception.towel.indicators import (
     fold_profile_indicator,
     folding_axes,
     hem_axes,
+    hidden_sides_at_grasp,
     inclination_indicator,
     known_folds,
     length_indicator,
@@ -180,6 +181,16 @@ class TopologyParameters:
         named right, against 19 without the indicator; its weight of 2 (1.5 and 3
         gave 32 and 33) lets it outvote the outline indicator, which reads every
         outline chain as a side.
+    bend : float, default 0.01
+        A chain runs straight, as a flat layer's border does, when it keeps within this
+        share of its chord's length from the chord; a chain at G must also be twice
+        ``reach`` long (a shorter piece's direction is not known to the parallel
+        tolerance). When every chain at G and L runs straight, the outline may show the
+        towel flat (:func:`~.indicators.hidden_sides_at_grasp`). On the simulated
+        development towels (101, from the graph and from exact and noisy depth), without
+        the length, that rule held on two readings from depth, whose chains at G were 36
+        to 51 px long; with it, on none. On the layered development sets it held with
+        chains at G of 89 px and more.
     """
 
     grasp_radius: float = 15.0
@@ -197,6 +208,7 @@ class TopologyParameters:
     max_chains: int = 5
     fold_rise: float = 0.001
     parallel_tolerance: float = 3.0
+    bend: float = 0.01
 
 
 @dataclass(frozen=True)
@@ -248,8 +260,9 @@ class TowelTopology:
         Index in ``layers`` of the layer holding the diagonal.
     folds : frozenset of int
         Edge ids that are folds: folding axes (shared by two layers) but for the hems
-        among them (:func:`~.indicators.hem_axes`), and the edges the graph labels as
-        folds (:func:`~.indicators.known_folds`).
+        among them (:func:`~.indicators.hem_axes`), the edges the graph labels as
+        folds (:func:`~.indicators.known_folds`), and the chains at G of a flat towel
+        whose sides at G are out of view (:func:`~.indicators.hidden_sides_at_grasp`).
     chains_at_grasp, chains_at_lowest : tuple of Chain
     configurations : list of TowelConfiguration
         Best first.
@@ -335,6 +348,20 @@ def _chain_polyline(graph: EdgeGraph, chain: Chain) -> np.ndarray:
     return np.vstack(parts)
 
 
+def _runs_straight(polyline: np.ndarray, bend: float, length: float = 0.0) -> bool:
+    """Whether a polyline keeps within ``bend`` times its chord's length of the chord.
+
+    And whether the chord is at least ``length`` long. O(n) for n points.
+    """
+    chord = polyline[-1] - polyline[0]
+    n = float(np.hypot(*chord))
+    if n == 0 or n < length:
+        return False
+    off = np.abs((polyline[:, 0] - polyline[0, 0]) * chord[1]
+                 - (polyline[:, 1] - polyline[0, 1]) * chord[0]) / n
+    return bool(off.max() <= bend * n)
+
+
 def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
             grasp_xy: np.ndarray, reach: float, corner_angle: float,
             labelled_folds: frozenset = frozenset(), side_angle: float = 0.0) -> tuple:
@@ -395,8 +422,8 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
     chains_g, chains_l : tuple of Chain
         The chains at the grasp point and at the lowest point.
     folds : frozenset of int
-        Edges known to be folds (folding axes, or labelled so): a chain holding one is a
-        fold (a rule).
+        Edges known to be folds (folding axes, labelled so, or shown so by a flat
+        towel's outline): a chain holding one is a fold (a rule).
     params : TopologyParameters
     apart : tuple of (int, int)
         Pairs of indices into ``chains_g`` that must not be the same side (they bound
@@ -556,7 +583,15 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     # the hem is no fold
     hems = partial(hem_axes, axes, chains_g, chains_l, diagonal=float(np.arctan2(*diag[::-1])),
                    tolerance=np.radians(p.parallel_tolerance))
-    folds = (frozenset(axes) - hems()) | known
+    # both sides at G folded out of view: every chain at G is a fold
+    straight = all(_runs_straight(_chain_polyline(g, c), p.bend, 2 * p.reach)
+                   for c in chains_g) and all(
+        _runs_straight(_chain_polyline(g, c), p.bend) for c in chains_l if c.outer)
+    hidden = hidden_sides_at_grasp(
+        chains_g, chains_l, lowest.xy - G, straight=straight,
+        tolerance=np.radians(p.parallel_tolerance),
+        hems=frozenset(e.id for e in g.edges if e.kind == "hem"))
+    folds = (frozenset(axes) - hems()) | known | hidden
     apart = []
     for a, b in opposite_sides(layers, axes, grasp):
         ca = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[a].edges)]
