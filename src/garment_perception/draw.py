@@ -478,7 +478,7 @@ def draw_towel(depth, analysis, *, panel: int = 260):
         lines.append(f"{i + 1}. {p.kind} at ({p.pixel[0]:.0f}, {p.pixel[1]:.0f})")
         if i == 0:  # the first proposal's motion in full, the panel's width a line
             lines += ["   " + t for t in textwrap.wrap(p.action, 38)]
-    lines += [w[:40] for w in analysis.warnings]
+    lines += [t for w in analysis.warnings for t in textwrap.wrap("warning: " + w, 40)]
     # the unfolded towel: G top left, L bottom right; the lower side's half below; then
     # the text, the images padded below when it runs longer than they are tall
     m, s = 30, panel - 60
