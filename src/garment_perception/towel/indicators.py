@@ -18,7 +18,10 @@ Rules (hard, report 3.3.2):
   (when the graph says; the depth front end does not);
 - beyond the report, :func:`hem_axes` -- where the towel shows itself flat, an edge two
   layers share inside the outline that runs against a side at ``L`` is the hem of the
-  layer in front, not a fold (the two layers stay neighbours).
+  layer in front, not a fold (the two layers stay neighbours);
+- beyond the report, :func:`hidden_sides_at_grasp` -- where the outline alone shows a
+  flat rectangle and no chain at ``G`` runs against a side at ``L``, both sides at ``G``
+  are folded out of view and every chain at ``G`` is a fold.
 
 Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
 

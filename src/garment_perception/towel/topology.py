@@ -14,7 +14,7 @@ the grasp point or a fold. Every configuration is kept and ranked, and equal sco
 reported as a tie.
 
 Rules rule configurations out and indicators score them
-(:mod:`~garment_perception.towel.indicators`: the report's, and three beyond it); beyond the
+(:mod:`~garment_perception.towel.indicators`: the report's, and five beyond it); beyond the
 report too, a chain leaving ``L`` along the diagonal is a fold, not a side
 (:attr:`TopologyParameters.side_angle`: a rectangle's sides leave the opposite corner
 inclined to the diagonal; a hanging towel's folds run down along it).
