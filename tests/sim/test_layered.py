@@ -81,6 +81,12 @@ def test_a_folder_of_layered_towels_is_scored_from_the_graphs_only(tmp_path):
     assert r["n"] == 6 and not r["failures"] and not r["skipped"]
     assert r["grasp_success_rate"] is None and r["corner_error_px"] is None
     assert 0 <= r["topology_correct"] <= 6
+    # the counts per number of folds add up to the totals
+    by = r["by_folds"]
+    assert sum(c["n"] for c in by.values()) == 6
+    assert sum(c["topology_correct"] for c in by.values()) == r["topology_correct"]
+    assert sum(c["configuration_correct"] for c in by.values()) == r["configuration_correct"]
+    assert {str(t["folds"]) for t in r["per_towel"]} == set(by)
     with pytest.raises(DatasetError, match="--from-graph"):
         run_towel_benchmark(tmp_path)
 

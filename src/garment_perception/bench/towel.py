@@ -496,6 +496,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         samples with a depth image, None without any), ``arrangement_scored``,
         ``arrangement_correct`` and ``configuration_correct`` (only for sets whose
         layers are known: :func:`score_arrangement`, :func:`_arrangement_counts`),
+        ``by_folds`` (the same counts per number of folds, for the layered sets:
+        :func:`_fold_counts`),
         ``ms_per_frame`` (median over the samples of each one's fastest run),
         ``ms_per_stage``, ``baseline_ms_per_frame`` and ``ratio_to_baseline`` (from
         depth: :func:`opencv_baseline_seconds` on the same frames, and the median of
@@ -557,7 +559,9 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
             {**score_topology(analysis.topology, job.truth, side_names(job.meta),
                               tolerance=tolerance),
              "arrangement_correct": score_arrangement(analysis.topology, job.meta)}
-        rows.append({"sample": job.name, **row})
+        folds = job.meta.get("params", {}).get("folds")  # known for the layered sets
+        rows.append({"sample": job.name, **({} if folds is None else {"folds": folds}),
+                     **row})
         timings.append(analysis.seconds)
     n = len(rows)
     scored = [r for r in rows if "grasp_success" in r]  # those with a depth image
@@ -595,9 +599,28 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},
         "baseline_ms_per_frame": 1000 * float(np.median(baselines)) if baselines else None,
         "ratio_to_baseline": float(np.median(ratios)) if ratios else None,
-        **_arrangement_counts(rows),
+        **_arrangement_counts(rows), **_fold_counts(rows),
         "per_towel": rows, "skipped": skipped, "failures": failures,
     }
+
+
+def _fold_counts(rows: list) -> dict:
+    """``by_folds``: the counts per number of folds, where every towel's is known.
+
+    For each number of folds, ``n``, ``topology_correct`` and, where the layers are
+    known, ``configuration_correct`` (the layered towels; {} for other sets).
+    """
+    if not rows or any("folds" not in r for r in rows):
+        return {}
+    out = {}
+    for k in sorted({r["folds"] for r in rows}):
+        some = [r for r in rows if r["folds"] == k]
+        out[str(k)] = {"n": len(some),
+                       "topology_correct": sum(r["topology_correct"] for r in some)}
+        whole = _arrangement_counts(some).get("configuration_correct")
+        if whole is not None:
+            out[str(k)]["configuration_correct"] = whole
+    return {"by_folds": out}
 
 
 def _arrangement_counts(rows: list) -> dict:

@@ -130,6 +130,10 @@ def bench_towel(
     layers = f"; layers placed on their true halves {r['arrangement_correct']}/" \
         f"{r['arrangement_scored']}; whole configuration right (the report's reading) " \
         f"{r['configuration_correct']}/{r['n']}" if "arrangement_scored" in r else ""
+    if "by_folds" in r:
+        layers += " (by folds: " + ", ".join(
+            f"{k}: {c.get('configuration_correct', c['topology_correct'])}/{c['n']}"
+            for k, c in r["by_folds"].items()) + ")"
     grasps = f"no depth images: corners and grasps not scored{layers}" \
         if r["grasp_success_rate"] is None else \
         (f"corner error {err} ({100 * r['corners_found']:.0f}% of visible neighbours "
