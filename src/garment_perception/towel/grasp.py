@@ -67,8 +67,8 @@ class GraspProposal:
     kind : str
         ``"corner"`` (a visible corner whose sides meet at a right angle),
         ``"candidate"`` (a sharp turn or an edge's end that is not confirmed by a right
-        angle: on 153 held-out simulated towels, exact and noisy depth, the first
-        proposal was within 5 cm of a neighbouring corner 57 % of the time as a corner
+        angle: on 368 held-out simulated towels, exact and noisy depth, the first
+        proposal was within 5 cm of a neighbouring corner 61 % of the time as a corner
         and 35 % as a candidate) or ``"nearest_point"`` (the visible point nearest to a
         hidden corner).
     pixel : ndarray of shape (2,)
