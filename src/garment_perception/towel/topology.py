@@ -581,33 +581,34 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     # the layers sharing a hem are still neighbours on the unfolded towel (the flap in
     # front and the layer it lies on were folded apart along the fold behind it), but
     # the hem is no fold
-    hems = partial(hem_axes, axes, chains_g, chains_l, diagonal=float(np.arctan2(*diag[::-1])),
-                   tolerance=np.radians(p.parallel_tolerance))
+    shared_hems = partial(hem_axes, axes, chains_g, chains_l,
+                          diagonal=float(np.arctan2(*diag[::-1])),
+                          tolerance=np.radians(p.parallel_tolerance))
     # both sides at G folded out of view: every chain at G is a fold
-    straight = all(_runs_straight(_chain_polyline(g, c), p.bend, 2 * p.reach)
-                   for c in chains_g) and all(
+    lines_g = [_chain_polyline(g, c) for c in chains_g]
+    straight = all(_runs_straight(q, p.bend, 2 * p.reach) for q in lines_g) and all(
         _runs_straight(_chain_polyline(g, c), p.bend) for c in chains_l if c.outer)
     hidden = hidden_sides_at_grasp(
         chains_g, chains_l, lowest.xy - G, straight=straight,
         tolerance=np.radians(p.parallel_tolerance),
         hems=frozenset(e.id for e in g.edges if e.kind == "hem"))
-    folds = (frozenset(axes) - hems()) | known | hidden
+    folds = (frozenset(axes) - shared_hems()) | known | hidden
     apart = []
     for a, b in opposite_sides(layers, axes, grasp):
         ca = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[a].edges)]
         cb = [i for i, c in enumerate(chains_g) if set(c.edges) & set(layers[b].edges)]
         apart += [(i, k) for i in ca for k in cb if i != k]
     rises = None if depth_m is None else np.array(  # a labelled chain needs no evidence
-        [np.nan if all(g.edge(e).kind for e in c.edges) else
-         edge_rise(depth_m, _chain_polyline(g, c))
-         for c in chains_g])
+        [np.nan if all(g.edge(e).kind for e in c.edges) else edge_rise(depth_m, q)
+         for c, q in zip(chains_g, lines_g, strict=True)])
     configurations, ties = rank_configurations(chains_g, chains_l, folds, p,
                                                apart=tuple(apart), rises=rises, keep=keep)
     diagonal = diagonal_layer(layers, lowest.id)
     arrangements, arrangement_ties = arrange_layers(
         [layer.polygon(g) for layer in layers], diagonal, fold_pairs=set(axes.values()),
         apart=opposite_sides(layers, axes, grasp), grasp_xy=G, lowest_xy=lowest.xy,
-        named_halves=named_halves(layers, configurations[0], unowned=hems(mirrored=False))
+        named_halves=named_halves(layers, configurations[0],
+                                  unowned=shared_hems(mirrored=False))
         if configurations else None,
         weights=p.weights, keep=keep)
     return TowelTopology(g, grasp, lowest.id, layers, diagonal, folds, chains_g, chains_l,
