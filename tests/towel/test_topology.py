@@ -118,9 +118,10 @@ def test_a_fold_on_the_outline_at_g_is_told_from_a_side_on_a_flat_towel(front):
     # without it, the outline indicator reads the outline chain G-F as a side (in
     # front, the folding axis G-F makes it a fold, and the flap's hem inside the outline
     # is read as a fold)
+    # (and without the folding search, which reads it right on its own)
     base = TopologyParameters()
     off = towel_topology(graph, params=TopologyParameters(
-        weights={**base.weights, "parallel_sides": 0.0}))
+        weights={**base.weights, "parallel_sides": 0.0}, fold_model=False))
     wrong = {tuple(np.round(off.graph.junction(c.end).xy)): off.best.chain_sides[c.end]
              for c in off.chains_at_grasp}
     if front:
@@ -141,9 +142,10 @@ def test_a_hem_two_layers_share_is_no_fold_on_a_flat_towel(seed, monkeypatch):
     row = score_topology(t, towel.graph, names)
     assert row["grasp_chains_correct"] == row["grasp_chains"] == 3
     assert score_arrangement(t, towel.meta()) is True  # the flap on its true half
-    # the report's rule alone (every shared edge a fold) names the hem a fold
+    # the report's rule alone (every shared edge a fold, no folding searched for)
+    # names the hem a fold
     monkeypatch.setattr(topology_module, "hem_axes", lambda *a, **k: frozenset())
-    old = towel_topology(graph)
+    old = towel_topology(graph, params=TopologyParameters(fold_model=False))
     assert score_topology(old, towel.graph, names)["grasp_chains_correct"] < 3
 
 
@@ -156,10 +158,12 @@ def test_chains_at_g_are_folds_when_both_sides_at_g_are_folded_away(seed, monkey
     t = towel_topology(graph)
     assert set(t.best.chain_sides.values()) == {FOLD}
     assert score_topology(t, towel.graph, names)["strict_correct"]
-    # without the rule the outline indicator reads an outline fold as a side
+    # without the rule (and without the folding search) the outline indicator reads an
+    # outline fold as a side
     monkeypatch.setattr(topology_module, "hidden_sides_at_grasp",
                         lambda *a, **k: frozenset())
-    assert not score_topology(towel_topology(graph), towel.graph, names)["strict_correct"]
+    off = towel_topology(graph, params=TopologyParameters(fold_model=False))
+    assert not score_topology(off, towel.graph, names)["strict_correct"]
 
 
 def test_a_chain_runs_straight_within_its_bend_and_length():
@@ -315,3 +319,4 @@ def test_a_chain_running_up_from_l_along_the_diagonal_is_a_fold_not_a_side():
     lone = _graph_from_polylines([np.array(s, float) for s in ([G, P], [P, L])], 2.0, G)
     assert any(c.outer for c in towel_topology(
         lone, params=TopologyParameters(side_angle=5.0)).chains_at_lowest)
+

@@ -303,11 +303,12 @@ def _join_sum(left, right, diagonal, values) -> np.ndarray:
 # --- the search ------------------------------------------------------------------------
 
 WEIGHTS = {"length_difference": 1.0, "neighbours": 0.5, "unmirrored_layers": 0.25,
-           "named_sides": 1.0}
+           "named_sides": 1.0, "fold_model": 10.0}
 
 
 def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
-                   grasp_xy, lowest_xy, named_halves=None, weights: dict | None = None,
+                   grasp_xy, lowest_xy, named_halves=None, model_halves=None,
+                   unplaced=(), weights: dict | None = None,
                    max_layers: int = 6, keep: int = 20, tie: float = 1e-9) -> tuple:
     """Lay the layers out on the unfolded towel, every arrangement ranked.
 
@@ -326,6 +327,14 @@ def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
     named_halves : dict, optional
         Layer index -> ``"left"`` or ``"right"``: the half the side names of its edges
         put it on (:func:`named_sides_indicator`).
+    model_halves : dict, optional
+        Layer index -> ``"left"`` or ``"right"``: the half a folding of the unfolded
+        towel that shows every edge puts it on
+        (:func:`~garment_perception.towel.synthesis.layer_halves`), scored as
+        ``named_halves`` are, under the name ``"fold_model"``. The folding shows how
+        the layers lie: with it, the rules are not applied.
+    unplaced : iterable of int
+        Layers left out of the arrangement (regions the folding shows to be no layer).
     weights : dict, optional
         Indicator name -> weight (default :data:`WEIGHTS`).
     max_layers : int, default 6
@@ -365,7 +374,8 @@ def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
     w = WEIGHTS if weights is None else {**WEIGHTS, **weights}
     polys = [np.asarray(p, dtype=np.float64) for p in polygons]
     sizes = np.array([_sides(p).max() for p in polys])
-    others = sorted((i for i in range(len(polys)) if i != diagonal),
+    skip = set(unplaced) | {diagonal}
+    others = sorted((i for i in range(len(polys)) if i not in skip),
                     key=lambda i: -sizes[i])[:max_layers]
     folds = {frozenset(p) for p in fold_pairs}
     G, L = np.asarray(grasp_xy, dtype=np.float64), np.asarray(lowest_xy, dtype=np.float64)
@@ -390,11 +400,12 @@ def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
             continue  # a definite join, or one the report leaves alone: 0
         lengths[a, b] = lengths[b, a] = length_difference_indicator(polys[a], polys[b])
         joined[a, b] = joined[b, a] = beside[pair]
-    hangs_left, named_left = np.zeros(n), np.zeros(n)
+    hangs_left, named_left, model_left = np.zeros(n), np.zeros(n), np.zeros(n)
     for i, side in hangs_on.items():
         hangs_left[i] = 0.0 if side is None else (1.0 if side == LEFT else -1.0)
-    for i, half in (named_halves or {}).items():
-        named_left[i] = 1.0 if half == LEFT else -1.0
+    for halves, out in ((named_halves, named_left), (model_halves, model_left)):
+        for i, half in (halves or {}).items():
+            out[i] = 1.0 if half == LEFT else -1.0 if half == RIGHT else 0.0
     placed_folds = [tuple(p) for p in folds if p <= set(idx)]
     perms = np.array(list(itertools.permutations(others)), dtype=np.int64).reshape(
         math.factorial(len(others)), len(others))
@@ -404,10 +415,12 @@ def arrange_layers(polygons, diagonal: int | None, *, fold_pairs=(), apart=(),
         ind = {"length_difference": _join_sum(left, right, diagonal, lengths),
                "neighbours": _join_sum(left, right, diagonal, joined),
                "unmirrored_layers": unmirrored_layers_indicator(left, right, hangs_left),
-               "named_sides": named_sides_indicator(left, right, named_left)}
-        allowed = (fold_neighbours_rule(left, right, diagonal, placed_folds)
-                   & opposite_halves_rule(left, right, apart)
-                   & convexity_rule(sizes[left]) & convexity_rule(sizes[right]))
+               "named_sides": named_sides_indicator(left, right, named_left),
+               "fold_model": named_sides_indicator(left, right, model_left)}
+        allowed = np.ones(len(left), dtype=bool) if model_halves else (
+            fold_neighbours_rule(left, right, diagonal, placed_folds)
+            & opposite_halves_rule(left, right, apart)
+            & convexity_rule(sizes[left]) & convexity_rule(sizes[right]))
         batches.append((left, right, ind, allowed))
     allowed = np.concatenate([b[3] for b in batches])
     if not allowed.any():  # the layers found contradict the rules: keep every one

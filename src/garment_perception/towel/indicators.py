@@ -41,7 +41,10 @@ Indicators (soft, report 3.3.2-3.3.3, each in [-1, 1]):
   hanging as flat layers, a side at ``G`` runs against the opposite side at ``L``
   (directly, or mirrored in a fold through ``G``), and a chain that does not is a fold;
 - beyond the report, :func:`fold_profile_indicator` -- with depth, a chain at ``G``
-  along which the cloth bends away from the camera just inside it is a fold.
+  along which the cloth bends away from the camera just inside it is a fold;
+- beyond the report, :func:`fold_model_indicator` -- where a folding of the unfolded
+  towel shows every edge seen (:mod:`~garment_perception.towel.synthesis`), each chain
+  at ``G`` is what that folding makes it.
 """
 
 from __future__ import annotations
@@ -64,6 +67,7 @@ __all__ = [
     "UPPER",
     "diagonal_angle_indicator",
     "diagonal_layer",
+    "fold_model_indicator",
     "fold_profile_indicator",
     "folding_axes",
     "hem_axes",
@@ -492,3 +496,40 @@ def parallel_sides_indicator(headings: np.ndarray, lower: Chain | None,
     votes = np.where(runs, np.where(agrees, 1.0, -1.0), np.where(folds, 0.0, -1.0))
     n = (runs | ~folds).sum(axis=1)
     return np.where(n > 0, votes.sum(axis=1) / np.maximum(n, 1), 0.0)
+
+
+def fold_model_indicator(names: np.ndarray, model_names: np.ndarray) -> np.ndarray:
+    """Score the chains at G by the names a folding of the unfolded towel gives them.
+
+    Where a folding of the rectangle shows every edge seen
+    (:func:`~garment_perception.towel.synthesis.explain_by_folds`), each chain at G lies
+    along one of its borders: a side of the towel or a fold. The indicator is +1 for the
+    reading that names every chain the folding names as it does, -1 for one that names
+    none so, linear between (the mean over the chains the folding names).
+
+    Parameters
+    ----------
+    names : ndarray of shape (n, k), int
+        As in :func:`inclination_indicator`.
+    model_names : ndarray of shape (k,), int
+        The folding's name of each chain (indices into :data:`NAMES_AT_GRASP`), -1
+        where it names none.
+
+    Returns
+    -------
+    ndarray of shape (n,)
+        0 when the folding names no chain.
+
+    Notes
+    -----
+    O(n k).
+
+    Examples
+    --------
+    >>> fold_model_indicator(np.array([[0, 2], [1, 2], [1, 0]]), np.array([0, 2]))
+    array([ 1.,  0., -1.])
+    """
+    named = model_names >= 0
+    if not named.any():
+        return np.zeros(len(names))
+    return 2.0 * (names[:, named] == model_names[named]).mean(axis=1) - 1.0

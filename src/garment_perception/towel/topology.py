@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from functools import partial
 
 import numpy as np
+import shapely
 
 from garment_perception.errors import TowelTopologyError
 from garment_perception.towel.arrangement import arrange_layers
@@ -45,8 +46,10 @@ from garment_perception.towel.indicators import (
     SIDE_AT_GRASP,
     SIDE_AT_LOWEST,
     UPPER,
+    _square_at_lowest,
     diagonal_angle_indicator,
     diagonal_layer,
+    fold_model_indicator,
     fold_profile_indicator,
     folding_axes,
     hem_axes,
@@ -62,12 +65,20 @@ from garment_perception.towel.indicators import (
     unmirrored_indicator,
 )
 from garment_perception.towel.layers import _sides, attach_to_grasp, decompose_layers, walk_side
+from garment_perception.towel.synthesis import (
+    FOLD_LINE,
+    FoldExplanation,
+    border_labels,
+    explain_by_folds,
+    layer_halves,
+)
 
 __all__ = [
     "Chain",
     "TopologyParameters",
     "TowelConfiguration",
     "TowelTopology",
+    "fold_model_reading",
     "named_halves",
     "rank_configurations",
     "towel_topology",
@@ -190,7 +201,21 @@ class TopologyParameters:
         development towels (101, from the graph and from exact and noisy depth), without
         the length, that rule held on two readings from depth, whose chains at G were 36
         to 51 px long; with it, on none. On the layered development sets it held with
-        chains at G of 89 px and more.
+        chains at G of 89 px and more. The same condition, with the sides at L at a
+        right angle, lets the folds be searched for
+        (:func:`~garment_perception.towel.synthesis.explain_by_folds`).
+    fold_model_agreement : float, default 0.98
+        How well the borders of the best folding of the unfolded towel must agree with
+        the edges seen (:func:`~garment_perception.towel.synthesis.border_agreement`,
+        within 2 px) before its names of the chains at G
+        (:func:`~.indicators.fold_model_indicator`, weight 10: it outvotes every other
+        indicator) and its halves of the layers are read.
+    fold_model_folds : int, default 3
+        The most folds through G the search tries (the search grows as ``4^f k^f`` for
+        ``k`` chains at G).
+    fold_model : bool, default True
+        Whether to search for a folding at all; without it the rules and indicators
+        decide alone, as in the report.
     """
 
     grasp_radius: float = 15.0
@@ -203,12 +228,15 @@ class TopologyParameters:
     weights: dict = field(default_factory=lambda: {
         "diagonal_angle": 1.0, "lowest_length": 0.5, "single_side": 0.5, "inclination": 0.5,
         "unmirrored": 0.5, "outline": 1.0, "length": 0.25, "parallel_sides": 2.0,
-        "fold_profile": 3.0})
+        "fold_profile": 3.0, "fold_model": 10.0})
     tie: float = 1e-9
     max_chains: int = 5
     fold_rise: float = 0.001
     parallel_tolerance: float = 3.0
     bend: float = 0.01
+    fold_model_agreement: float = 0.98
+    fold_model_folds: int = 3
+    fold_model: bool = True
 
 
 @dataclass(frozen=True)
@@ -275,6 +303,11 @@ class TowelTopology:
         edges (:func:`named_halves`) and do not change them.
     arrangement_ties : int
         How many arrangements share the best score with the first.
+    fold_models : tuple of FoldExplanation
+        The foldings of the unfolded towel that best show the edges seen, where they
+        were searched for and agree well enough to be read
+        (:attr:`TopologyParameters.fold_model_agreement`); what they agree on is read
+        (:func:`fold_model_reading`).
     """
 
     graph: EdgeGraph
@@ -289,6 +322,7 @@ class TowelTopology:
     ties: int
     arrangements: tuple = ()
     arrangement_ties: int = 0
+    fold_models: tuple = ()
 
     @property
     def best(self) -> TowelConfiguration:
@@ -307,7 +341,11 @@ class TowelTopology:
                 "configurations": [c.to_dict() for c in self.configurations],
                 "arrangement": self.arrangements[0].to_dict() if self.arrangements
                 else None,
-                "arrangement_ties": self.arrangement_ties}
+                "arrangement_ties": self.arrangement_ties,
+                "fold_models": [{"folds": len(m.folds), "to_front": list(m.to_front),
+                                 "turned": m.turned,
+                                 "agreement": round(float(m.agreement), 4)}
+                                for m in self.fold_models]}
 
 
 def named_halves(layers: list, configuration: TowelConfiguration, *,
@@ -333,6 +371,101 @@ def named_halves(layers: list, configuration: TowelConfiguration, *,
         if len(halves) == 1:
             out[i] = halves.pop()
     return out
+
+
+def fold_model_reading(explanation: FoldExplanation, polylines_g) -> dict:
+    """Read a folding of the unfolded towel as the names of the chains at G.
+
+    Each chain at G takes the name of the border it lies along
+    (:func:`~garment_perception.towel.synthesis.border_labels`): a fold, or a side of
+    the rectangle. Which side at G is the upper one depends on which side at L is the
+    lower one (the upper side is parallel to it), which the configuration chooses by
+    the image side of the diagonal it lies on.
+
+    Parameters
+    ----------
+    explanation : FoldExplanation
+    polylines_g : sequence of ndarray of shape (N, 2)
+        Each chain at G's points from G (pixels).
+
+    Returns
+    -------
+    dict
+        ``"left"`` and ``"right"`` (the image side of ``G -> L`` the lower side lies
+        on) -> ndarray of shape (k,), int8: each chain's name as an index into
+        :data:`~garment_perception.towel.indicators.NAMES_AT_GRASP`, -1 where the
+        folding names none or names a side at L.
+    """
+    G, A, L, _ = explanation.rectangle
+    labels = border_labels(explanation, polylines_g)
+    diag = L - G
+    a_left = diag[0] * (A - G)[1] - diag[1] * (A - G)[0] > 0
+    out = {}
+    # sides 0 to 3 are G-A, A-L, L-B, B-G: with the lower side A-L, the upper is B-G
+    for lower_at_a in (True, False):
+        upper, side_at_grasp = (3, 0) if lower_at_a else (0, 3)
+        index = {upper: NAMES_AT_GRASP.index(UPPER),
+                 side_at_grasp: NAMES_AT_GRASP.index(SIDE_AT_GRASP),
+                 FOLD_LINE: NAMES_AT_GRASP.index(FOLD)}
+        out[_LEFT if a_left == lower_at_a else _RIGHT] = np.array(
+            [index.get(k, -1) for k in labels], dtype=np.int8)
+    return out
+
+
+def _search_folds(g: EdgeGraph, chains_g: tuple, lines_g: list, chains_l: tuple,
+                  p: TopologyParameters) -> tuple:
+    """Return the foldings that best show the edges seen, if they agree well enough."""
+    G = g.junction(chains_g[0].start).xy
+    L = g.junction(chains_l[0].start).xy
+    heads = []
+    for c in chains_g:  # measured far out along the first edge (a chain may bend at a
+        # junction): the fold lines must be known to a fraction of a pixel
+        q = _chain_polyline(g, Chain(c.start, c.end, c.edges[:1], 0.0, c.side, 0.0, False))
+        run = np.cumsum(np.r_[0.0, np.hypot(*np.diff(q, axis=0).T)])
+        d = q[min(int(np.searchsorted(run, min(3 * p.reach, run[-1]))), len(q) - 1)] - G
+        heads.append(float(np.arctan2(d[1], d[0])))
+    diag = (L - G) / np.hypot(*(L - G))
+    signed = [np.arctan2(diag[0] * np.sin(h) - diag[1] * np.cos(h),
+                         diag @ (np.cos(h), np.sin(h))) for h in heads]
+    order = np.argsort(signed)
+    outer = (heads[order[0]], heads[order[-1]])
+    at_g = {e for c in chains_g for e in c.edges[:1]}
+    for e in g.edges:  # a fold line through G hidden near G by a flap in front
+        a, b = e.polyline[0], e.polyline[-1]
+        far = a if np.hypot(*(a - G)) > np.hypot(*(b - G)) else b
+        near = b if far is a else a
+        t = (far - near) / max(np.hypot(*(far - near)), 1e-12)
+        if e.id not in at_g and e.length >= 10.0 and _runs_straight(
+                e.polyline, p.bend) and abs(t[0] * (G - near)[1] - t[1] * (G - near)[0]) < 1.0:
+            heads.append(float(np.arctan2(*(far - G)[::-1])))
+    side = next(c for c in chains_l if c.outer)
+    return explain_by_folds([shapely.LineString(e.polyline) for e in g.edges], G, L,
+                            side.heading, heads, outer=outer,
+                            agreement=p.fold_model_agreement, max_folds=p.fold_model_folds)
+
+
+def _agreed(models: tuple, lines_g: list, polygons: list) -> tuple:
+    """Return what most foldings say: ``(reading or None, layer halves or None)``.
+
+    Each tied folding is as likely as the next, so each name, and each layer's half, is
+    the one more than half of them give (:func:`fold_model_reading`,
+    :func:`~garment_perception.towel.synthesis.layer_halves`); where none has a
+    majority, the foldings name nothing.
+    """
+    def majority(values):
+        values = list(values)
+        best = max(set(values), key=values.count, default=None)
+        return best if values.count(best) * 2 > len(values) else -1
+
+    if not models:
+        return None, None
+    readings = [fold_model_reading(m, lines_g) for m in models]
+    reading = {side: np.array([majority(column.tolist()) for column in
+                               np.array([r[side] for r in readings]).T], dtype=np.int8)
+               for side in (_LEFT, _RIGHT)}
+    each = [layer_halves(m, polygons) for m in models]
+    halves = {i: majority(e.get(i) for e in each) for i in range(len(polygons))}
+    return reading, {i: h for i, h in halves.items() if h not in (-1, None)}
 
 
 # --- the analysis ----------------------------------------------------------------------
@@ -414,7 +547,8 @@ def _chains(graph: EdgeGraph, links: dict, start: int, diagonal: np.ndarray,
 
 def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
                         params: TopologyParameters, *, apart: tuple = (),
-                        rises: np.ndarray | None = None, keep: int = 20) -> tuple:
+                        rises: np.ndarray | None = None, model: tuple | None = None,
+                        keep: int = 20) -> tuple:
     """Enumerate the configurations, apply the rules and score them by the indicators.
 
     Parameters
@@ -431,6 +565,10 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
     rises : ndarray of shape (k,), optional
         Each chain at G's rise in metres (:func:`~garment_perception.towel.edges.edge_rise`),
         for :func:`~.indicators.fold_profile_indicator`; without, it is 0.
+    model : dict, optional
+        A folding's reading (:func:`fold_model_reading`): for each image side of the
+        lower side, each chain at G's name, for
+        :func:`~.indicators.fold_model_indicator`; without, it is 0.
     keep : int, default 20
         How many of the best configurations to return.
 
@@ -471,7 +609,10 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
                "unmirrored": unmirrored_indicator(on_lower, names),
                "parallel_sides": parallel_sides_indicator(
                    headings, lower, other, names,
-                   tolerance=np.radians(params.parallel_tolerance)), **shared}
+                   tolerance=np.radians(params.parallel_tolerance)),
+               "fold_model": 0.0 if model is None else
+               fold_model_indicator(names, model[lower_on]),
+               **shared}
         ind = {k: np.broadcast_to(np.asarray(v, float), len(names)) for k, v in ind.items()}
         scored.append((lower_on, lower, ind))
     allowed = np.ones(len(names), dtype=bool)
@@ -601,16 +742,33 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     rises = None if depth_m is None else np.array(  # a labelled chain needs no evidence
         [np.nan if all(g.edge(e).kind for e in c.edges) else edge_rise(depth_m, q)
          for c, q in zip(chains_g, lines_g, strict=True)])
-    configurations, ties = rank_configurations(chains_g, chains_l, folds, p,
-                                               apart=tuple(apart), rises=rises, keep=keep)
+    outer_l = [c for c in chains_l if c.outer]
+    flat = (p.fold_model and straight and len(outer_l) == 2
+            and _square_at_lowest(*outer_l, np.radians(p.parallel_tolerance)))
+    models = _search_folds(g, chains_g, lines_g, chains_l, p) if flat else ()
+    polygons = [layer.polygon(g) for layer in layers]
+    reading, model_halves = _agreed(models, lines_g, polygons)
+    if reading is not None:  # a folding that shows every edge outranks the rules
+        folds = known | frozenset(
+            e for c, a, b in zip(chains_g, reading[_LEFT], reading[_RIGHT], strict=True)
+            if a == b == NAMES_AT_GRASP.index(FOLD) for e in c.edges)
+        apart = []
+    configurations, ties = rank_configurations(
+        chains_g, chains_l, folds, p, apart=tuple(apart), rises=rises, keep=keep,
+        model=reading)
     diagonal = diagonal_layer(layers, lowest.id)
+    if model_halves:  # the folding knows which layer holds the diagonal
+        held = [i for i, h in model_halves.items() if h == "diagonal"]
+        diagonal = diagonal if diagonal in held or not held else held[0]
     arrangements, arrangement_ties = arrange_layers(
-        [layer.polygon(g) for layer in layers], diagonal, fold_pairs=set(axes.values()),
+        polygons, diagonal, fold_pairs=set(axes.values()),
         apart=opposite_sides(layers, axes, grasp), grasp_xy=G, lowest_xy=lowest.xy,
         named_halves=named_halves(layers, configurations[0],
                                   unowned=shared_hems(mirrored=False))
         if configurations else None,
+        model_halves=model_halves,
+        unplaced=() if not model_halves else set(range(len(layers))) - set(model_halves),
         weights=p.weights, keep=keep)
     return TowelTopology(g, grasp, lowest.id, layers, diagonal, folds, chains_g, chains_l,
-                         configurations, ties, arrangements, arrangement_ties)
+                         configurations, ties, arrangements, arrangement_ties, models)
 

@@ -1,0 +1,607 @@
+"""A hanging towel read by folding a rectangle until it looks the same (beyond the report).
+
+The report's rules and indicators name the edges one at a time. Where the towel shows
+itself as flat layers (the sides at the lowest point ``L`` meet at a right angle), the
+whole unfolded towel is known instead: it is the rectangle whose diagonal runs from the
+grasp point ``G`` to ``L`` and whose sides at ``L`` run along the two seen there
+(:func:`unfolded_rectangle`). The layer holding ``L`` never moves, and every fold that
+starts at ``G`` turns the cloth on the far side of a line through ``G`` over onto the
+near side, in front or behind (:func:`fold_stack`). So the folds can be searched for:
+fold the rectangle along lines through ``G`` taken from the chains seen there, draw the
+borders the folded stack shows (:func:`visible_borders`), and keep the folding whose
+borders agree best with the edges seen (:func:`border_agreement`). A folding that
+explains every edge names each edge (which side of the rectangle it is, or a fold) and
+tells on which half of the unfolded towel each layer lies.
+
+This is analysis by synthesis: it asks more of the image than the report's rules (flat
+layers, straight borders, a right angle at ``L``) and answers only where the agreement
+is near-perfect (:func:`explain_by_folds`); elsewhere the rules and indicators decide
+alone.
+
+The search (:func:`explain_by_folds`): the last fold through ``G`` bounds the whole
+towel, so it lies along one of the two outermost chains at ``G``. An earlier fold's line
+is seen at ``G`` as it was laid, or as the later folds turned it over; so each chain
+seen at ``G``, turned back through the later folds in every way they could have turned
+it, gives a candidate for the earlier line. Which way each flap went (in front or
+behind) does not change the outline, so it is tried only for the foldings whose outline
+matches the one seen. One fold lower down (not through ``G``, the held corner staying
+put) may come last: its line lies along an outline edge the whole towel keeps to one
+side of.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+__all__ = [
+    "FoldExplanation",
+    "border_agreement",
+    "border_labels",
+    "explain_by_folds",
+    "fold_stack",
+    "foldings",
+    "layer_halves",
+    "unfolded_rectangle",
+    "visible_borders",
+]
+
+FOLD_LINE = -1  # the label of a border that is a fold, not a side of the rectangle
+_FAR = 1e4  # pixels: half-planes reach past any image
+_MIN_AREA = 4.0  # square pixels: smaller pieces are not seen as layers
+
+
+@dataclass(frozen=True)
+class FoldExplanation:
+    """A folding of the unfolded towel that shows the edges seen.
+
+    Attributes
+    ----------
+    rectangle : ndarray of shape (4, 2), float64
+        The unfolded towel's corners ``G, A, L, B`` (pixels, ``(x, y)``), ``A`` along
+        the first side at ``L`` given to :func:`unfolded_rectangle`. Its sides are
+        numbered 0 to 3: ``G-A``, ``A-L``, ``L-B``, ``B-G``.
+    folds : tuple of (ndarray of shape (2,), ndarray of shape (2,))
+        Each fold's line, in folding order: a point and a unit direction (pixels, in the
+        frame of the layer holding ``L``).
+    to_front : tuple of bool
+        Whether each fold laid its flap in front of the rest.
+    turned : bool
+        Whether the stack is seen from its back (a flap holding ``L`` was lifted: seen
+        from the front, that is the other flap lifted and the towel turned around).
+    pieces : tuple of (ndarray of shape (K, 2), ndarray of shape (3, 3))
+        The layers, front to back: each one's corners as it hangs (pixels) and the map
+        from the unfolded towel to there.
+    agreement : float
+        :func:`border_agreement` of the borders shown and the edges seen, in [0, 1].
+    """
+
+    rectangle: np.ndarray
+    folds: tuple
+    to_front: tuple
+    turned: bool
+    pieces: tuple
+    agreement: float
+
+    def borders(self) -> list:
+        """Return the visible borders: :func:`visible_borders` of :attr:`pieces`."""
+        return visible_borders(self.pieces, self.rectangle)
+
+
+def unfolded_rectangle(grasp_xy, lowest_xy, side_heading: float) -> np.ndarray:
+    """Return the unfolded towel: the rectangle with diagonal ``G-L`` and a side at ``L``.
+
+    Parameters
+    ----------
+    grasp_xy, lowest_xy : array_like of shape (2,)
+        ``G`` and ``L`` in pixels.
+    side_heading : float
+        Radians: the image direction ``atan2(dy, dx)`` of one side leaving ``L``.
+
+    Returns
+    -------
+    ndarray of shape (4, 2), float64
+        Corners ``G, A, L, B`` in pixels, ``(x, y)``: ``A`` is the foot of the
+        perpendicular from ``G`` onto the side's line, ``B = G + L - A``. A side along
+        the diagonal gives a degenerate rectangle (``A == L``).
+
+    Examples
+    --------
+    >>> unfolded_rectangle([0, 0], [3, 4], np.arctan2(0, -1)).tolist()
+    [[0.0, 0.0], [0.0, 4.0], [3.0, 4.0], [3.0, 0.0]]
+    """
+    G = np.asarray(grasp_xy, dtype=np.float64)
+    L = np.asarray(lowest_xy, dtype=np.float64)
+    u = np.array([np.cos(side_heading), np.sin(side_heading)])
+    A = L + ((G - L) @ u) * u
+    return np.array([G, A, L, G + L - A])
+
+
+def _half_plane(point: np.ndarray, direction: np.ndarray, toward) -> shapely.Polygon:
+    """Return the half-plane left of the line through ``point`` along ``direction``, or right.
+
+    ``toward`` is a point on the wanted side (or +1 / -1 for left / right).
+    """
+    n = np.array([-direction[1], direction[0]])
+    sign = toward if np.isscalar(toward) else np.sign(n @ (np.asarray(toward) - point))
+    a, b = point - _FAR * direction, point + _FAR * direction
+    return shapely.Polygon([a, b, b + sign * _FAR * n, a + sign * _FAR * n])
+
+
+def _reflection(point: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Return the 3 x 3 reflection across the line through ``point`` along unit ``direction``."""
+    M = 2 * np.outer(direction, direction) - np.eye(2)
+    out = np.eye(3)
+    out[:2, :2], out[:2, 2] = M, point - M @ point
+    return out
+
+
+def _moved(polygon, A: np.ndarray):
+    """Return a shapely geometry moved by a 3 x 3 affine map."""
+    return shapely.transform(polygon, lambda xy: xy @ A[:2, :2].T + A[:2, 2])
+
+
+def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> list | None:
+    """Fold a stack of layers along a line, the side holding ``keep_xy`` staying put.
+
+    Parameters
+    ----------
+    pieces : list of (shapely.Polygon, ndarray of shape (3, 3))
+        The layers front to back: each one's shape as it hangs and the affine map from
+        the unfolded towel to there.
+    point, direction : array_like of shape (2,)
+        The fold line: a point on it and its direction (any length).
+    keep_xy : array_like of shape (2,)
+        A point off the line on the side that stays (``L`` for a fold through ``G``,
+        ``G`` for a fold lower down).
+    to_front : bool
+        Whether the flap is laid in front of the rest (else behind).
+
+    Returns
+    -------
+    list of (shapely.Polygon, ndarray of shape (3, 3)) or None
+        The folded stack front to back (turned over, the flap's layers come in reverse
+        order); None if the line does not cut the stack in two.
+
+    Notes
+    -----
+    Two polygon intersections per layer (GEOS): O(P V log V) for P layers of V corners.
+
+    Examples
+    --------
+    A square folded in half along its diagonal leaves one triangle twice:
+
+    >>> square = [(shapely.box(0, 0, 10, 10), np.eye(3))]
+    >>> folded = fold_stack(square, (0, 0), (1, 1), keep_xy=(10, 0), to_front=True)
+    >>> [round(p.area) for p, _ in folded]
+    [50, 50]
+    >>> fold_stack(square, (20, 0), (0, 1), keep_xy=(0, 0), to_front=True) is None
+    True
+    """
+    p = np.asarray(point, dtype=np.float64)
+    d = np.asarray(direction, dtype=np.float64)
+    d = d / np.hypot(*d)
+    keep = _half_plane(p, d, keep_xy)
+    lift = _half_plane(p, d, np.asarray(keep_xy) + 2 * (p - np.asarray(keep_xy)))
+    shapes = np.array([poly for poly, _ in pieces], dtype=object)
+    stays, flaps = [], []
+    for half, out in ((keep, stays), (lift, flaps)):
+        for part, (_, A) in zip(shapely.intersection(shapes, half), pieces, strict=True):
+            out += [(q, A) for q in shapely.get_parts(part)
+                    if isinstance(q, shapely.Polygon) and q.area > _MIN_AREA]
+    if not stays or not flaps:
+        return None
+    R = _reflection(p, d)
+    turned = [(_moved(q, R), R @ A) for q, A in flaps[::-1]]
+    return turned + stays if to_front else stays + turned
+
+
+def _side_of(a: np.ndarray, b: np.ndarray, rectangle: np.ndarray, tolerance: float) -> int:
+    """Return the rectangle side (0 to 3) a segment lies along, or :data:`FOLD_LINE`."""
+    for k in range(4):
+        p, q = rectangle[k], rectangle[(k + 1) % 4]
+        t = (q - p) / max(np.hypot(*(q - p)), 1e-12)
+        off = [abs(t[0] * (x[1] - p[1]) - t[1] * (x[0] - p[0])) for x in (a, b)]
+        if max(off) <= tolerance:
+            return k
+    return FOLD_LINE
+
+
+def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) -> list:
+    """Return the stretches of layer borders not hidden by a layer in front.
+
+    Parameters
+    ----------
+    pieces : sequence of (shapely.Polygon or ndarray of shape (K, 2), ndarray of shape (3, 3))
+        The layers front to back, as :func:`fold_stack` gives them.
+    rectangle : ndarray of shape (4, 2)
+        The unfolded towel (:func:`unfolded_rectangle`).
+    tolerance : float, default 0.5
+        Pixels: a border this close to a layer in front is hidden by it (a border
+        along a front one's was drawn with it; fold lines measured on the image put
+        them up to a fraction of a pixel apart).
+
+    Returns
+    -------
+    list of (shapely.LineString, int)
+        Each visible stretch (pixels) and the side of the rectangle it is (0 to 3, as in
+        :class:`FoldExplanation`) or :data:`FOLD_LINE`.
+
+    Notes
+    -----
+    One line difference per border segment against the union of the layers in front:
+    O(P^2 V log V) for P layers of V corners.
+    """
+    covered = shapely.Polygon()
+    out = []
+    for poly, A in pieces:
+        poly = poly if isinstance(poly, shapely.Polygon) else shapely.Polygon(poly)
+        back = np.linalg.inv(A)
+        hidden = covered.buffer(tolerance)
+        xy = np.asarray(poly.exterior.coords)
+        flat = xy @ back[:2, :2].T + back[:2, 2]
+        for i in range(len(xy) - 1):
+            if np.hypot(*(xy[i + 1] - xy[i])) < 1e-6:
+                continue
+            seen = shapely.difference(shapely.LineString(xy[i:i + 2]), hidden)
+            # unfolded, a hem lies on its side to rounding: a fold line a hair's
+            # breadth from a side (a sliver of a flap) is still a fold
+            side = _side_of(flat[i], flat[i + 1], rectangle, 1e-2)
+            out += [(s, side) for s in shapely.get_parts(seen)
+                    if isinstance(s, shapely.LineString) and s.length > 1e-3]
+        covered = shapely.union(covered, poly)
+    return out
+
+
+def _sample(lines, step: float) -> np.ndarray:
+    """Points every ``step`` pixels along each line (ends included)."""
+    pts = []
+    for line in lines:
+        n = max(int(np.ceil(line.length / step)), 1)
+        pts.append(shapely.get_coordinates(
+            shapely.line_interpolate_point(line, np.linspace(0.0, 1.0, n + 1),
+                                           normalized=True)))
+    return np.vstack(pts) if pts else np.zeros((0, 2))
+
+
+def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) -> float:
+    """How well two sets of lines cover each other, in [0, 1].
+
+    Parameters
+    ----------
+    shown, seen : sequence of shapely.LineString
+        Pixels.
+    tolerance : float, default 2
+        Pixels: a point this close to the other set is covered.
+    step : float, default 2
+        Pixels between the points sampled along the lines.
+
+    Returns
+    -------
+    float
+        The harmonic mean of the share of ``shown`` lying within ``tolerance`` of
+        ``seen`` and the share of ``seen`` lying within it of ``shown`` (by length);
+        0 if either is empty.
+
+    Notes
+    -----
+    O((m + n) log(m + n)) for m and n sampled points (GEOS distances to a line set).
+
+    Examples
+    --------
+    >>> a = [shapely.LineString([(0, 0), (10, 0)])]
+    >>> border_agreement(a, a)
+    1.0
+    >>> border_agreement(a, [shapely.LineString([(0, 0), (20, 0)])])
+    0.7
+    >>> border_agreement(a, [])
+    0.0
+    """
+    if not len(shown) or not len(seen):
+        return 0.0
+    a, b = shapely.multilinestrings(list(shown)), shapely.multilinestrings(list(seen))
+    share = [float(np.mean(shapely.distance(shapely.points(_sample(x, step)), y)
+                           <= tolerance)) for x, y in ((shown, b), (seen, a))]
+    return 0.0 if min(share) == 0 else 2 * share[0] * share[1] / (share[0] + share[1])
+
+
+# --- the search ------------------------------------------------------------------------
+
+def _unit(angle: float) -> np.ndarray:
+    return np.array([np.cos(angle), np.sin(angle)])
+
+
+def _left_of(angle: float, point: np.ndarray) -> float:
+    """Signed side of ``point`` (relative to G) of the line through G at ``angle``."""
+    u = _unit(angle)
+    return float(u[0] * point[1] - u[1] * point[0])
+
+
+def _turned_back(heading: float, later: tuple, lowest: np.ndarray) -> set:
+    """Where a ray from G seen at ``heading`` may have lain before the ``later`` folds.
+
+    Each later fold through G left everything on the side of its line that holds L; a
+    ray there after the fold either lay there before it or was turned over from the
+    other side. O(2^f) for f later folds.
+    """
+    now = {heading}
+    for fold in later[::-1]:
+        before = set()
+        for h in now:
+            if _left_of(fold, _unit(h)) * _left_of(fold, lowest) < -1e-9:
+                continue  # on the side the fold emptied: nothing lies there
+            before |= {h, 2 * fold - h}
+        now = before
+    return {float(np.angle(np.exp(1j * h))) for h in now}
+
+
+def _distinct(angles, used: tuple, within: float = np.radians(0.2)) -> list:
+    """Angles apart from each other and from the lines ``used`` (as lines, mod pi)."""
+    out = []
+    for a in sorted(angles):
+        if all(abs(np.angle(np.exp(2j * (a - b)))) > 2 * within for b in (*out, *used)):
+            out.append(a)
+    return out
+
+
+def _outline(lines, gap: float = 2.0) -> shapely.Geometry:
+    """Return the region the seen edges enclose, closing gaps up to ``gap`` pixels.
+
+    Each edge is drawn ``gap`` longer at both ends before the faces are formed: a
+    border seen ends a little short of the layer in front of it, and the overshoots
+    dangle outside every face.
+    """
+    longer = []
+    for line in lines:
+        xy = shapely.get_coordinates(line)
+        if len(xy) < 2:
+            continue
+        for end, inner in ((0, 1), (-1, -2)):
+            d = xy[end] - xy[inner]
+            xy[end] = xy[end] + gap * d / max(np.hypot(*d), 1e-12)
+        longer.append(shapely.LineString(xy))
+    faces = shapely.polygonize(shapely.get_parts(shapely.union_all(longer)))
+    return shapely.union_all(shapely.get_parts(faces)).buffer(0)
+
+
+def _line_sequences(headings: np.ndarray, outer: tuple, lowest: np.ndarray,
+                    max_folds: int):
+    """Fold lines through G (angles, folding order), last one along an outer chain."""
+    yield ()
+    for n in range(1, max_folds + 1):
+        partial = [(a,) for a in _distinct(outer, ())]  # built from the last fold back
+        for _ in range(n - 1):
+            grown = []
+            for later in partial:
+                options = set()
+                for h in headings:
+                    options |= _turned_back(float(h), later, lowest)
+                grown += [(a, *later) for a in _distinct(options, later)]
+            partial = grown
+        yield from partial
+
+
+def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
+                 tolerance: float, min_length: float = 20.0) -> list:
+    """Lines of outline edges that keep the whole towel on G's side: lower folds."""
+    corners = shapely.get_coordinates(outline.exterior) if isinstance(
+        outline, shapely.Polygon) else np.zeros((0, 2))
+    out = []
+    for line in seen:
+        xy = shapely.get_coordinates(line)
+        p, q = xy[0], xy[-1]
+        length = float(np.hypot(*(q - p)))
+        if length < min_length or min(np.hypot(*(x - grasp)) for x in (p, q)) < 1.0:
+            continue
+        d = (q - p) / length
+        off = d[0] * (corners[:, 1] - p[1]) - d[1] * (corners[:, 0] - p[0])
+        g = d[0] * (grasp[1] - p[1]) - d[1] * (grasp[0] - p[0])
+        at_l = abs(d[0] * (lowest[1] - p[1]) - d[1] * (lowest[0] - p[0]))
+        if at_l > tolerance and np.all(off * np.sign(g) >= -tolerance):
+            out.append((p, d))
+    return out
+
+
+def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
+             max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97):
+    """Fold the unfolded towel every way the chains at G allow, and score each folding.
+
+    Parameters
+    ----------
+    seen : sequence of shapely.LineString
+        Every edge seen, in pixels.
+    grasp_xy, lowest_xy : array_like of shape (2,)
+        ``G`` and ``L``.
+    side_heading : float
+        Radians: one side leaving ``L`` (:func:`unfolded_rectangle`).
+    headings : array_like of shape (k,)
+        Radians: the direction in which each chain leaves ``G``.
+    outer : tuple of float
+        The headings of the two outermost chains at ``G`` (where the last fold through
+        ``G`` lies).
+    max_folds : int, default 3
+        The most folds through ``G`` tried (a lower fold may come after them).
+    tolerance : float, default 2
+        Pixels: for :func:`border_agreement`.
+    outline_iou : float, default 0.97
+        A folding's outline must overlap the seen one this well (intersection over
+        union) before the ways its flaps went are tried.
+
+    Yields
+    ------
+    FoldExplanation
+        Each folding whose outline matches, with every way its flaps went (fewer folds
+        first), its :attr:`~FoldExplanation.agreement` with ``seen``.
+
+    Notes
+    -----
+    For k chains at ``G`` and f folds, at most ``2 (2k)(4k)...(2^(f-1) k)`` line
+    sequences are folded (O(f P V log V) each), and ``2^(f+1)`` flap orders of the
+    few whose outline matches are drawn (:func:`visible_borders`).
+    """
+    G = np.asarray(grasp_xy, dtype=np.float64)
+    L = np.asarray(lowest_xy, dtype=np.float64)
+    rectangle = unfolded_rectangle(G, L, side_heading)
+    seen = list(seen)
+    outline = _outline(seen)
+    if outline.is_empty or outline.area <= 0:
+        return
+    start = [(shapely.Polygon(rectangle), np.eye(3))]
+    lowers = _lower_lines(outline, seen, G, L, tolerance)
+    for angles in _line_sequences(np.asarray(headings, float), tuple(outer), L - G,
+                                  max_folds):
+        through_g = [(G, _unit(a)) for a in angles]
+        for lines in (through_g, *([*through_g, last] for last in lowers)):
+            def fold(fronts, lines=lines):
+                stack = start
+                for (p, d), front in zip(lines, fronts, strict=True):
+                    keep = L if np.allclose(p, G) else G
+                    stack = fold_stack(stack, p, d, keep_xy=keep, to_front=front)
+                    if stack is None:
+                        return None
+                return stack
+
+            shape = fold([True] * len(lines))  # the outline is the same either way
+            if shape is None:
+                continue
+            union = shapely.union_all([q for q, _ in shape])
+            if shapely.area(shapely.intersection(union, outline)) < outline_iou * \
+                    shapely.area(shapely.union(union, outline)):
+                continue
+            for fronts in itertools.product((True, False), repeat=len(lines)):
+                stack = fold(fronts)
+                for turned in (False, True):
+                    pieces = tuple((np.asarray(q.exterior.coords)[:-1], A)
+                                   for q, A in (stack[::-1] if turned else stack))
+                    score = border_agreement(
+                        [b for b, _ in visible_borders(pieces, rectangle)], seen,
+                        tolerance=tolerance)
+                    yield FoldExplanation(rectangle, tuple(lines), fronts, turned, pieces,
+                                          score)
+
+
+def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *,
+                     outer: tuple, agreement: float = 0.98, tie: float = 1e-3,
+                     **options) -> tuple:
+    """Return the foldings of the unfolded towel that best show the edges seen.
+
+    Parameters
+    ----------
+    seen, grasp_xy, lowest_xy, side_heading, headings, outer
+        As in :func:`foldings`.
+    agreement : float, default 0.98
+        The least :func:`border_agreement` a folding must reach.
+    tie : float, default 1e-3
+        Foldings this close to the best agreement are as good as it.
+    **options
+        ``max_folds``, ``tolerance`` and ``outline_iou`` of :func:`foldings`.
+
+    Returns
+    -------
+    tuple of FoldExplanation
+        Every folding that reaches ``agreement`` and ties with the best with as few
+        folds as it has; empty if none reaches it. Several foldings can show the
+        same edges (a fold may hide what another shows): what they disagree on is
+        not known. A folding with a fold more that shows nothing more is left out.
+
+    Examples
+    --------
+    A flat towel, held by a corner, shows its four sides; no folding is needed:
+
+    >>> G, L = np.array([320.0, 40.0]), np.array([300.0, 340.0])
+    >>> rect = unfolded_rectangle(G, L, np.arctan2(-0.6, -0.8))
+    >>> seen = [shapely.LineString(rect[[k, (k + 1) % 4]]) for k in range(4)]
+    >>> heads = [np.arctan2(*(rect[k] - G)[::-1]) for k in (1, 3)]
+    >>> best = explain_by_folds(seen, G, L, np.arctan2(-0.6, -0.8), heads, outer=heads)
+    >>> [(len(e.folds), round(e.agreement, 3)) for e in best]
+    [(0, 1.0)]
+    """
+    found = sorted(foldings(seen, grasp_xy, lowest_xy, side_heading, headings,
+                            outer=outer, **options),
+                   key=lambda e: (-round(e.agreement / tie), len(e.folds)))
+    if not found or found[0].agreement < agreement:
+        return ()
+    # a fold more that shows nothing more is not seen: the fewest folds explain it
+    return tuple(e for e in found if e.agreement >= found[0].agreement - tie
+                 and len(e.folds) == len(found[0].folds))
+
+
+# --- what an explanation says ------------------------------------------------------------
+
+def border_labels(explanation: FoldExplanation, polylines, *, tolerance: float = 2.0,
+                  step: float = 2.0) -> list:
+    """Return which border of the folding each seen polyline lies along.
+
+    Parameters
+    ----------
+    explanation : FoldExplanation
+    polylines : sequence of ndarray of shape (N, 2)
+        Pixels.
+    tolerance, step : float
+        Pixels: a sampled point takes the label of the visible border this close
+        (the nearest); points farther from every border vote for nothing.
+
+    Returns
+    -------
+    list of int or None
+        Per polyline, the majority label of its points (a rectangle side 0 to 3 or
+        :data:`FOLD_LINE`), None when fewer than half of them lie on a border.
+    """
+    borders = explanation.borders()
+    lines = shapely.multilinestrings([s for s, _ in borders]) if borders else None
+    labels = np.array([k for _, k in borders])
+    tree = shapely.STRtree([s for s, _ in borders])
+    out = []
+    for xy in polylines:
+        pts = shapely.points(_sample([shapely.LineString(xy)], step))
+        if lines is None:
+            out.append(None)
+            continue
+        near = shapely.distance(pts, lines) <= tolerance
+        if near.mean() < 0.5:
+            out.append(None)
+            continue
+        nearest = tree.nearest(pts[near])
+        values, counts = np.unique(labels[nearest], return_counts=True)
+        out.append(int(values[np.argmax(counts)]))
+    return out
+
+
+def layer_halves(explanation: FoldExplanation, polygons, *, overlap: float = 0.5) -> dict:
+    """Return the half of the unfolded towel each seen layer lies on.
+
+    Each seen layer is the folding's piece whose outline it matches best
+    (intersection over union, at least ``overlap`` of it inside that piece); the
+    piece's half is the side of the diagonal ``G -> L`` its part of the unfolded towel
+    lies on (its centroid), or the diagonal itself for the piece holding ``L``.
+
+    Returns
+    -------
+    dict
+        Layer index -> ``"left"``, ``"right"`` (image sides of ``G -> L``, y down) or
+        ``"diagonal"``; layers that match no piece (a region of several layers' visible
+        parts, not a layer of the folding) are left out.
+    """
+    G, _, L, _ = explanation.rectangle
+    axis = L - G
+    shapes = [shapely.Polygon(p) for p, _ in explanation.pieces]
+    flats = [_moved(s, np.linalg.inv(A)) for s, (_, A) in zip(shapes, explanation.pieces,
+                                                                strict=True)]
+    holding = [k for k, f in enumerate(flats) if f.buffer(1e-3).covers(shapely.Point(L))]
+    out = {}
+    for i, polygon in enumerate(polygons):
+        found = shapely.Polygon(polygon).buffer(0)
+        if found.area <= 0:
+            continue
+        iou = [shapely.area(shapely.intersection(found, s)) / shapely.area(
+            shapely.union(found, s)) for s in shapes]
+        k = int(np.argmax(iou))
+        if shapely.area(shapely.intersection(found, shapes[k])) < overlap * found.area:
+            continue
+        c = np.asarray(flats[k].centroid.coords[0]) - G
+        out[i] = "diagonal" if k in holding[:1] else \
+            "left" if axis[0] * c[1] - axis[1] * c[0] > 0 else "right"
+    return out

@@ -1,0 +1,164 @@
+import numpy as np
+import pytest
+import shapely
+
+from garment_perception.bench.towel import score_topology, side_names, without_kinds
+from garment_perception.sim.layered import layered_towel
+from garment_perception.towel.indicators import FOLD
+from garment_perception.towel.junctions import _graph_from_polylines
+from garment_perception.towel.synthesis import (
+    FOLD_LINE,
+    border_agreement,
+    border_labels,
+    explain_by_folds,
+    fold_stack,
+    layer_halves,
+    unfolded_rectangle,
+    visible_borders,
+)
+from garment_perception.towel.topology import TopologyParameters, towel_topology
+
+G, L = np.array([320.0, 40.0]), np.array([300.0, 340.0])
+SIDE = np.arctan2(-0.6, -0.8)  # the side at L running up and left
+
+
+def _cross(a, b):
+    return a[0] * b[1] - a[1] * b[0]
+
+
+def _flat(rectangle):
+    return [(shapely.Polygon(rectangle), np.eye(3))]
+
+
+def _seen(pieces, rectangle):
+    return [b for b, _ in visible_borders(pieces, rectangle)]
+
+
+def test_the_unfolded_rectangle_has_the_diagonal_g_l_and_right_angles():
+    R = unfolded_rectangle(G, L, SIDE)
+    assert np.allclose(R[0], G) and np.allclose(R[2], L)
+    for k in range(4):  # each corner a right angle
+        a, b = R[k - 1] - R[k], R[(k + 1) % 4] - R[k]
+        assert abs(a @ b) < 1e-6 * np.hypot(*a) * np.hypot(*b)
+    side = R[1] - L  # A lies on the side given at L
+    assert abs(np.arctan2(side[1], side[0]) - SIDE) < 1e-9
+
+
+def test_a_fold_keeps_the_towel_s_area_and_lays_the_flap_in_front_or_behind():
+    R = unfolded_rectangle(G, L, SIDE)
+    d = (R[1] + R[2]) / 2 - G  # from G to the middle of side A-L
+    front = fold_stack(_flat(R), G, d, keep_xy=L, to_front=True)
+    behind = fold_stack(_flat(R), G, d, keep_xy=L, to_front=False)
+    area = shapely.Polygon(R).area
+    for stack in (front, behind):
+        assert len(stack) == 2
+        assert sum(p.area for p, _ in stack) == pytest.approx(area)
+    # the flap is the piece that was turned over (its map is a reflection)
+    assert np.linalg.det(front[0][1][:2, :2]) < 0 < np.linalg.det(front[1][1][:2, :2])
+    assert np.linalg.det(behind[1][1][:2, :2]) < 0 < np.linalg.det(behind[0][1][:2, :2])
+    # a line that misses the towel folds nothing
+    assert fold_stack(_flat(R), G + [1000, 0], (0, 1), keep_xy=L, to_front=True) is None
+
+
+def test_a_flat_towel_shows_its_four_sides_and_a_folded_one_its_fold():
+    R = unfolded_rectangle(G, L, SIDE)
+    assert sorted(k for _, k in visible_borders(_flat(R), R)) == [0, 1, 2, 3]
+    d = (R[1] + R[2]) / 2 - G
+    front = fold_stack(_flat(R), G, d, keep_xy=L, to_front=True)
+    behind = fold_stack(_flat(R), G, d, keep_xy=L, to_front=False)
+    for stack in (front, behind):
+        labels = [k for _, k in visible_borders(stack, R)]
+        assert FOLD_LINE in labels
+    # in front, the flap's hems are seen on the cloth: side 0 (G-A), turned over
+    assert 0 in [k for _, k in visible_borders(front, R)]
+    # behind, the flap is hidden: side G-A is gone from view
+    assert 0 not in [k for _, k in visible_borders(behind, R)]
+
+
+def test_border_agreement_is_symmetric_and_drops_for_shifted_lines():
+    a = [shapely.LineString([(0, 0), (100, 0)]), shapely.LineString([(0, 0), (0, 50)])]
+    b = [shapely.LineString([(0, 0), (100, 0)])]
+    assert border_agreement(a, b) == pytest.approx(border_agreement(b, a))
+    assert border_agreement(a, a) == 1.0
+    moved = [shapely.LineString([(0, 3), (100, 3)])]
+    assert border_agreement(b, moved, tolerance=2.0) == 0.0
+    assert border_agreement(b, moved, tolerance=4.0) == 1.0
+
+
+@pytest.mark.parametrize("to_front", [True, False])
+@pytest.mark.parametrize("toward", [0.3, 0.7])
+def test_the_search_finds_the_fold_that_drew_the_edges(to_front, toward):
+    # fold the rectangle along a line from G to a point on side A-L, draw what shows,
+    # and search: the fold found is the one that drew it
+    R = unfolded_rectangle(G, L, SIDE)
+    d = R[1] + toward * (R[2] - R[1]) - G
+    d /= np.hypot(*d)
+    stack = fold_stack(_flat(R), G, d, keep_xy=L, to_front=to_front)
+    seen = _seen(stack, R)
+    at_g = [b for b in seen if shapely.distance(b, shapely.Point(G)) < 2.0]
+    heads = [np.arctan2(*(shapely.get_coordinates(b)[[0, -1]] - G)[
+        np.argmax(np.hypot(*(shapely.get_coordinates(b)[[0, -1]] - G).T))][::-1])
+        for b in at_g]
+    signed = [_cross(L - G, (np.cos(h), np.sin(h))) for h in heads]
+    outer = (heads[int(np.argmin(signed))], heads[int(np.argmax(signed))])
+    best = explain_by_folds(seen, G, L, SIDE, heads, outer=outer)
+    assert best and all(len(e.folds) == 1 and e.agreement > 0.99 for e in best)
+    for e in best:
+        angle = np.degrees(np.arccos(min(abs(e.folds[0][1] @ d), 1.0)))
+        assert angle < 0.1
+    # each seen edge is named what drew it
+    drawn = visible_borders(stack, R)
+    labels = border_labels(best[0], [shapely.get_coordinates(b) for b, _ in drawn])
+    assert labels == [k for _, k in drawn]
+
+
+def test_an_outline_no_folding_of_the_rectangle_gives_is_not_explained():
+    # a triangle G-A-L: half the towel missing with no fold line to show for it
+    R = unfolded_rectangle(G, L, SIDE)
+    seen = [shapely.LineString(R[[0, 1]]), shapely.LineString(R[[1, 2]]),
+            shapely.LineString(R[[2, 0]])]
+    heads = [np.arctan2(*(R[1] - G)[::-1]), np.arctan2(*(L - G)[::-1])]
+    assert explain_by_folds(seen, G, L, SIDE, heads, outer=tuple(heads),
+                            max_folds=1) == ()
+    assert explain_by_folds([], G, L, SIDE, heads, outer=tuple(heads)) == ()
+
+
+def test_the_layer_holding_l_is_on_the_diagonal_and_the_flap_on_its_half():
+    R = unfolded_rectangle(G, L, SIDE)
+    d = (R[1] + R[2]) / 2 - G
+    stack = fold_stack(_flat(R), G, d, keep_xy=L, to_front=True)
+    seen = _seen(stack, R)
+    heads = [np.arctan2(*(R[3] - G)[::-1]), np.arctan2(*d[::-1])]
+    best = explain_by_folds(seen, G, L, SIDE, heads, outer=tuple(heads), max_folds=1)
+    flap, rest = (np.asarray(p.exterior.coords)[:-1] for p, _ in stack)
+    halves = layer_halves(best[0], [flap, rest])
+    a_left = _cross(L - G, R[1] - G) > 0  # the image side of G -> L that A lies on
+    assert halves == {0: "left" if a_left else "right", 1: "diagonal"}
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_one_fold_through_g_is_named_right_on_layered_towels(seed):
+    # seeded towels with one fold through G (no lower fold): the folding found names
+    # every chain at G as the truth does
+    rng = np.random.default_rng([3, seed])
+    towel = next(t for t in (layered_towel(rng, folds=1) for _ in range(20))
+                 if not any(e.kind == "fold" and min(np.hypot(*(e.polyline[[0, -1]] -
+                            t.graph.grasp_pixel).T)) > 1.0 for e in t.graph.edges))
+    graph, names = without_kinds(towel.graph), side_names(towel.meta())
+    t = towel_topology(graph)
+    assert t.fold_models and all(len(m.folds) == 1 for m in t.fold_models)
+    row = score_topology(t, towel.graph, names)
+    assert row["grasp_chains_correct"] == row["grasp_chains"]
+    assert FOLD in t.best.chain_sides.values()
+
+
+def test_no_folding_is_searched_for_where_the_towel_does_not_hang_flat():
+    # the sides at L meet at 105 degrees, not 90: no rectangle has them as its sides
+    G0, N1, L0, N2 = [100, 0], [40, 120], [110, 200], [190, 160]
+    sides = [[G0, N1], [N1, L0], [L0, N2], [N2, G0]]
+    graph = _graph_from_polylines([np.array(s, float) for s in sides], 2.0, G0)
+    assert towel_topology(graph).fold_models == ()
+    towel = layered_towel(np.random.default_rng([3, 0]), folds=1)
+    off = towel_topology(without_kinds(towel.graph),
+                         params=TopologyParameters(fold_model=False))
+    assert off.fold_models == ()
