@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from garment_perception.bench.towel import (
+    _TruthLabels,
     score_arrangement,
     score_topology,
     side_names,
@@ -320,3 +321,21 @@ def test_a_chain_running_up_from_l_along_the_diagonal_is_a_fold_not_a_side():
     assert any(c.outer for c in towel_topology(
         lone, params=TopologyParameters(side_angle=5.0)).chains_at_lowest)
 
+
+def test_a_chain_a_few_pixels_long_at_a_corner_is_scored_by_its_direction():
+    # the truth: the side at L (v1) runs 3 px from L, then a fold goes up from its end;
+    # the chain found along the side runs on 5 px past it beside the fold. Its points
+    # lie nearer the fold's than the side's; only its direction says which it is.
+    L = np.array([200.0, 300.0])
+    truth = EdgeGraph(
+        [TowelEdge(0, np.array([L, L + [-2.0, -2.0]]), (0, 1), kind="hem", side="v1"),
+         TowelEdge(1, np.array([L, L + [80.0, -40.0]]), (0, 2), kind="hem", side="u1"),
+         TowelEdge(2, np.array([L + [-2.0, -2.0], L + [-2.0, -90.0]]), (1, 3),
+                   kind="fold")],
+        [Junction(0, L, (0, 1)), Junction(1, L + [-2.0, -2.0], (0, 2)),
+         Junction(2, L + [80.0, -40.0], (1,)), Junction(3, L + [-2.0, -90.0], (2,))])
+    found = EdgeGraph([TowelEdge(0, np.array([L, L + [-4.0, -7.0]]), (0, 1))],
+                      [Junction(0, L, (0,)), Junction(1, L + [-4.0, -7.0], (0,))])
+    labels = _TruthLabels(truth, {"v1": SIDE_AT_LOWEST, "u1": LOWER}, 5.0)
+    assert labels.chain(found, Chain(0, 1, (0,), 8.1, "left", 0.0, True)) == SIDE_AT_LOWEST
+    assert labels.chain(truth, Chain(0, 2, (1,), 89.0, "right", 0.0, True)) == LOWER

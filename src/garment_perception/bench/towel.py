@@ -40,14 +40,22 @@ __all__ = ["sample_polylines", "edge_agreement", "run_edge_benchmark", "side_nam
            "score_scene"]
 
 
-def sample_polylines(polylines, step: float = 2.0) -> np.ndarray:
-    """Points every ``step`` pixels along polylines, shape (N, 2)."""
-    out = []
+def sample_polylines(polylines, step: float = 2.0, *, directions: bool = False):
+    """Points every ``step`` pixels along polylines, shape (N, 2).
+
+    With ``directions``, also each point's segment direction (unit, shape (N, 2)).
+    """
+    out, heads = [], []
     for p in polylines:
         for a, b in zip(p[:-1], p[1:], strict=True):
-            n = max(int(np.hypot(*(b - a)) / step), 1)
+            length = np.hypot(*(b - a))
+            n = max(int(length / step), 1)
             out.append(a + (b - a) * np.linspace(0.0, 1.0, n + 1)[:, None])
-    return np.vstack(out) if out else np.zeros((0, 2))
+            heads.append(np.tile((b - a) / max(length, 1e-12), (n + 1, 1)))
+    points = np.vstack(out) if out else np.zeros((0, 2))
+    if directions:
+        return points, np.vstack(heads) if heads else np.zeros((0, 2))
+    return points
 
 
 def edge_agreement(found, truth, *, tolerance: float = 5.0) -> tuple[float, float]:
@@ -181,17 +189,26 @@ def lowest_is_opposite_corner(meta: dict, truth: EdgeGraph, *,
 
 
 class _TruthLabels:
-    """Ground-truth side (or fold) of any image point: that of the nearest true edge."""
+    """Ground-truth side (or fold) of any image point: that of the nearest true edge.
 
-    def __init__(self, truth, names: dict, tolerance: float):
-        pts, labels = [], []
+    The nearest true edge running the same way (within ``parallel`` degrees) wins over a
+    nearer one across it: where sides meet at a corner, a chain only a few pixels long
+    lies within the tolerance of all of them, and only its direction tells which one it
+    is.
+    """
+
+    def __init__(self, truth, names: dict, tolerance: float, parallel: float = 20.0):
+        pts, heads, labels = [], [], []
         for e in truth.edges:
-            p = sample_polylines([e.polyline])
+            p, d = sample_polylines([e.polyline], directions=True)
             pts.append(p)
+            heads.append(d)
             labels += [names.get(e.side, FOLD) if e.kind == "hem" else FOLD] * len(p)
         self.tree = cKDTree(np.vstack(pts))
+        self.heads = np.vstack(heads)
         self.labels = np.array(labels)
         self.tolerance = tolerance
+        self.parallel = np.cos(np.radians(parallel))
 
     def chain(self, graph, chain, *, matched: bool = False) -> str:
         """Return the majority label of a chain's points.
@@ -201,15 +218,25 @@ class _TruthLabels:
         when fewer than a quarter do: a chain extended to the grasp point along a hidden
         stretch is then named by its visible part.
         """
-        p = sample_polylines([graph.edge(e).polyline for e in chain.edges])
-        d, i = self.tree.query(p)
-        near = d <= self.tolerance
+        p, heads = sample_polylines([graph.edge(e).polyline for e in chain.edges],
+                                    directions=True)
+        k = min(16, len(self.labels))
+        d, i = self.tree.query(p, k=k, distance_upper_bound=self.tolerance)
+        d, i = d.reshape(len(p), k), i.reshape(len(p), k)
+        near = np.isfinite(d[:, 0])
+        along = np.zeros(d.shape, dtype=bool)
+        found = np.isfinite(d)
+        along[found] = np.abs(np.einsum("ij,ij->i", self.heads[i[found]],
+                                        np.repeat(heads, k, axis=0)[found.ravel()])) \
+            >= self.parallel
+        pick = np.where(along.any(axis=1), np.argmax(along, axis=1), 0)
+        nearest = np.where(near, i[np.arange(len(p)), pick], 0)
         if matched:
             if near.mean() < 0.25:
                 return "none"
-            lab = self.labels[i][near]
+            lab = self.labels[nearest][near]
         else:
-            lab = np.where(near, self.labels[i], "none")
+            lab = np.where(near, self.labels[nearest], "none")
         values, counts = np.unique(lab, return_counts=True)
         return str(values[np.argmax(counts)])
 
