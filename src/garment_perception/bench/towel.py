@@ -508,7 +508,9 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     Returns
     -------
     dict
-        ``n``, ``topology_correct`` (count), ``topology_rate``,
+        ``n``, ``from_graph``, ``noisy``, ``with_kinds``, ``repeat``, ``fold_model``
+        (whether the folding search was on: ``params.fold_model``), ``topology_correct``
+        (count), ``topology_rate``,
         ``topology_correct_matched`` (count, chains named by their points on a true
         edge), ``ties``,
         ``strict_correct``, ``edges_correct`` (:func:`score_topology`),
@@ -599,6 +601,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     return {
         "n": n, "from_graph": from_graph, "noisy": noisy and not from_graph,
         "with_kinds": with_kinds and from_graph, "repeat": max(1, int(repeat)),
+        "fold_model": params is None or params.fold_model,
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
         "topology_correct_matched": sum(r["topology_correct_matched"] for r in rows),

@@ -88,9 +88,13 @@ def towel_command(
             + ("" if first.point is None else
                " = ({:.3f}, {:.3f}, {:.3f}) m".format(*first.point))
             + ("" if first.action == "grasp" else f": {first.action}"))
+        models = result.topology.fold_models
+        folded = "" if not models else (
+            f"; read by folding the unfolded towel {len(models[0].folds)} times "
+            f"({len(models)} such foldings, agreement {models[0].agreement:.3f})")
         console.print(f"{len(result.topology.graph.edges)} edges, "
                       f"{len(result.topology.layers)} layers; lower side on the image "
-                      f"{best.lower_on}{tie}; grasp: {where}; "
+                      f"{best.lower_on}{tie}{folded}; grasp: {where}; "
                       f"{result.seconds['total'] * 1000:.1f} ms", highlight=False)
         for w in result.warnings:
             console.print(f"warning: {w}", highlight=False)
@@ -113,13 +117,18 @@ def bench_towel(
                                     "keep the graphs' hem and fold labels."),
     repeat: int = typer.Option(3, "--repeat", min=1, help="Passes over the set: each "
                                "frame is timed by its fastest run."),
+    fold_model: bool = typer.Option(True, "--fold-model/--no-fold-model", help="Search "
+                                    "for a folding of the unfolded towel that shows the "
+                                    "edges (off: the report's rules and indicators "
+                                    "alone)."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
 ):
     """Topology, corners and grasp proposals against the simulator's ground truth."""
     from garment_perception.bench.towel import run_towel_benchmark
+    from garment_perception.towel.topology import TopologyParameters
 
     r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy, with_kinds=with_kinds,
-                            repeat=repeat)
+                            repeat=repeat, params=TopologyParameters(fold_model=fold_model))
     source = ("edge graphs" + (" with hem and fold labels" if r["with_kinds"] else "")
               if from_graph else f"{'noisy' if noisy else 'exact'} depth")
     stages = ", ".join(f"{k} {v:.1f}" for k, v in r["ms_per_stage"].items() if k != "total")

@@ -4,8 +4,9 @@ The chain, one module per stage: the depth front end (:mod:`~.edges`), the
 edge-and-junction graph (:mod:`~.graph`: JSON in and out, direction categories), joining
 pieces into edges and junctions (:mod:`~.junctions`), layers (:mod:`~.layers`), where the
 layers lie on the unfolded towel (:mod:`~.arrangement`), which edge is which side
-(:mod:`~.topology`, with its rules and indicators in :mod:`~.indicators`), corners and
-grasp proposals
+(:mod:`~.topology`, with its rules and indicators in :mod:`~.indicators`, and beyond the
+report the folding of the unfolded towel that shows the edges seen, :mod:`~.synthesis`),
+corners and grasp proposals
 (:mod:`~.grasp`), and the one-call entry points :func:`analyse_towel` (depth image) and
 :func:`analyse_edge_graph` (a graph given by hand, the report's protocol)
 (:mod:`~.analysis`).
@@ -27,6 +28,7 @@ from garment_perception.towel.graph import (
 from garment_perception.towel.grasp import GraspProposal, VisibleCorner
 from garment_perception.towel.junctions import link_edges, split_by_direction
 from garment_perception.towel.layers import Layer, attach_to_grasp, decompose_layers
+from garment_perception.towel.synthesis import FoldExplanation, explain_by_folds
 from garment_perception.towel.topology import (
     TopologyParameters,
     TowelConfiguration,
@@ -40,6 +42,7 @@ __all__ = [
     "RIGHT",
     "VERTICAL",
     "EdgeGraph",
+    "FoldExplanation",
     "GraspProposal",
     "Junction",
     "Layer",
@@ -56,6 +59,7 @@ __all__ = [
     "attach_to_grasp",
     "decompose_layers",
     "direction_category",
+    "explain_by_folds",
     "link_edges",
     "read_edge_graph",
     "split_by_direction",

@@ -52,6 +52,7 @@ __all__ = [
 FOLD_LINE = -1  # the label of a border that is a fold, not a side of the rectangle
 _FAR = 1e4  # pixels: half-planes reach past any image
 _MIN_AREA = 4.0  # square pixels: smaller pieces are not seen as layers
+_GRID = 1e-6  # pixels: overlays snap-round to this (layer borders meet at a hair's breadth)
 
 
 @dataclass(frozen=True)
@@ -110,7 +111,7 @@ def unfolded_rectangle(grasp_xy, lowest_xy, side_heading: float) -> np.ndarray:
 
     Examples
     --------
-    >>> unfolded_rectangle([0, 0], [3, 4], np.arctan2(0, -1)).tolist()
+    >>> unfolded_rectangle([0, 0], [3, 4], np.arctan2(0, -1)).round(9).tolist()
     [[0.0, 0.0], [0.0, 4.0], [3.0, 4.0], [3.0, 0.0]]
     """
     G = np.asarray(grasp_xy, dtype=np.float64)
@@ -137,6 +138,12 @@ def _reflection(point: np.ndarray, direction: np.ndarray) -> np.ndarray:
     out = np.eye(3)
     out[:2, :2], out[:2, 2] = M, point - M @ point
     return out
+
+
+def _area(geometry) -> shapely.Geometry:
+    """Return the polygons of an overlay's result (snap-rounding can leave slivers as lines)."""
+    return shapely.multipolygons([q for q in shapely.get_parts(geometry)
+                                  if isinstance(q, shapely.Polygon)])
 
 
 def _moved(polygon, A: np.ndarray):
@@ -252,7 +259,7 @@ def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) ->
             side = _side_of(flat[i], flat[i + 1], rectangle, 1e-2)
             out += [(s, side) for s in shapely.get_parts(seen)
                     if isinstance(s, shapely.LineString) and s.length > 1e-3]
-        covered = shapely.union(covered, poly)
+        covered = _area(shapely.union(covered, poly, grid_size=_GRID))
     return out
 
 
@@ -295,8 +302,8 @@ def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) 
     >>> a = [shapely.LineString([(0, 0), (10, 0)])]
     >>> border_agreement(a, a)
     1.0
-    >>> border_agreement(a, [shapely.LineString([(0, 0), (20, 0)])])
-    0.7
+    >>> round(border_agreement(a, [shapely.LineString([(0, 0), (20, 0)])]), 3)
+    0.706
     >>> border_agreement(a, [])
     0.0
     """
@@ -357,13 +364,14 @@ def _outline(lines, gap: float = 2.0) -> shapely.Geometry:
     longer = []
     for line in lines:
         xy = shapely.get_coordinates(line)
-        if len(xy) < 2:
+        if len(xy) < 2 or shapely.length(line) < 1e-6:
             continue
         for end, inner in ((0, 1), (-1, -2)):
             d = xy[end] - xy[inner]
             xy[end] = xy[end] + gap * d / max(np.hypot(*d), 1e-12)
         longer.append(shapely.LineString(xy))
-    faces = shapely.polygonize(shapely.get_parts(shapely.union_all(longer)))
+    faces = shapely.polygonize(shapely.get_parts(shapely.union_all(longer,
+                                                                    grid_size=_GRID)))
     return shapely.union_all(shapely.get_parts(faces)).buffer(0)
 
 
@@ -434,7 +442,8 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     ------
     FoldExplanation
         Each folding whose outline matches, with every way its flaps went (fewer folds
-        first), its :attr:`~FoldExplanation.agreement` with ``seen``.
+        through ``G`` first, each also followed by a lower fold), its
+        :attr:`~FoldExplanation.agreement` with ``seen``.
 
     Notes
     -----
@@ -467,9 +476,9 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
             shape = fold([True] * len(lines))  # the outline is the same either way
             if shape is None:
                 continue
-            union = shapely.union_all([q for q, _ in shape])
-            if shapely.area(shapely.intersection(union, outline)) < outline_iou * \
-                    shapely.area(shapely.union(union, outline)):
+            union = _area(shapely.union_all([q for q, _ in shape], grid_size=_GRID))
+            if shapely.area(shapely.intersection(union, outline, grid_size=_GRID)) < \
+                    outline_iou * shapely.area(shapely.union(union, outline, grid_size=_GRID)):
                 continue
             for fronts in itertools.product((True, False), repeat=len(lines)):
                 stack = fold(fronts)
@@ -509,7 +518,8 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
 
     Examples
     --------
-    A flat towel, held by a corner, shows its four sides; no folding is needed:
+    A flat towel, held by a corner, shows its four sides; no folding is needed (seen
+    from its front or its back, the two tie):
 
     >>> G, L = np.array([320.0, 40.0]), np.array([300.0, 340.0])
     >>> rect = unfolded_rectangle(G, L, np.arctan2(-0.6, -0.8))
@@ -517,11 +527,20 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     >>> heads = [np.arctan2(*(rect[k] - G)[::-1]) for k in (1, 3)]
     >>> best = explain_by_folds(seen, G, L, np.arctan2(-0.6, -0.8), heads, outer=heads)
     >>> [(len(e.folds), round(e.agreement, 3)) for e in best]
-    [(0, 1.0)]
+    [(0, 1.0), (0, 1.0)]
     """
-    found = sorted(foldings(seen, grasp_xy, lowest_xy, side_heading, headings,
-                            outer=outer, **options),
-                   key=lambda e: (-round(e.agreement / tie), len(e.folds)))
+    G = np.asarray(grasp_xy, dtype=np.float64)
+    found, perfect = [], None
+    for e in foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
+                      **options):
+        # the foldings come with ever more folds through G: once one shows every edge
+        # exactly, none after it can beat it or tie with as few folds
+        if perfect is not None and sum(np.allclose(p, G) for p, _ in e.folds) > perfect:
+            break
+        found.append(e)
+        if e.agreement >= 1.0 - 1e-12:
+            perfect = len(e.folds) if perfect is None else min(perfect, len(e.folds))
+    found.sort(key=lambda e: (-round(e.agreement / tie), len(e.folds)))
     if not found or found[0].agreement < agreement:
         return ()
     # a fold more that shows nothing more is not seen: the fewest folds explain it

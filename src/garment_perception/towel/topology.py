@@ -439,9 +439,13 @@ def _search_folds(g: EdgeGraph, chains_g: tuple, lines_g: list, chains_l: tuple,
                 e.polyline, p.bend) and abs(t[0] * (G - near)[1] - t[1] * (G - near)[0]) < 1.0:
             heads.append(float(np.arctan2(*(far - G)[::-1])))
     side = next(c for c in chains_l if c.outer)
-    return explain_by_folds([shapely.LineString(e.polyline) for e in g.edges], G, L,
-                            side.heading, heads, outer=outer,
-                            agreement=p.fold_model_agreement, max_folds=p.fold_model_folds)
+    try:
+        return explain_by_folds([shapely.LineString(e.polyline) for e in g.edges], G, L,
+                                side.heading, heads, outer=outer,
+                                agreement=p.fold_model_agreement,
+                                max_folds=p.fold_model_folds)
+    except shapely.errors.GEOSException:  # an overlay GEOS cannot node: no folding is
+        return ()  # read, and the rules and indicators decide alone
 
 
 def _agreed(models: tuple, lines_g: list, polygons: list) -> tuple:
