@@ -12,6 +12,7 @@ from garment_perception.towel.synthesis import (
     border_labels,
     explain_by_folds,
     fold_stack,
+    foldings,
     layer_halves,
     unfolded_rectangle,
     visible_borders,
@@ -32,6 +33,16 @@ def _flat(rectangle):
 
 def _seen(pieces, rectangle):
     return [b for b, _ in visible_borders(pieces, rectangle)]
+
+
+def _chains_at_g(seen):
+    """The headings of the borders leaving G, and the two outermost."""
+    at_g = [b for b in seen if shapely.distance(b, shapely.Point(G)) < 2.0]
+    heads = [np.arctan2(*(shapely.get_coordinates(b)[[0, -1]] - G)[
+        np.argmax(np.hypot(*(shapely.get_coordinates(b)[[0, -1]] - G).T))][::-1])
+        for b in at_g]
+    signed = [_cross(L - G, (np.cos(h), np.sin(h))) for h in heads]
+    return heads, (heads[int(np.argmin(signed))], heads[int(np.argmax(signed))])
 
 
 def test_the_unfolded_rectangle_has_the_diagonal_g_l_and_right_angles():
@@ -95,12 +106,7 @@ def test_the_search_finds_the_fold_that_drew_the_edges(to_front, toward):
     d /= np.hypot(*d)
     stack = fold_stack(_flat(R), G, d, keep_xy=L, to_front=to_front)
     seen = _seen(stack, R)
-    at_g = [b for b in seen if shapely.distance(b, shapely.Point(G)) < 2.0]
-    heads = [np.arctan2(*(shapely.get_coordinates(b)[[0, -1]] - G)[
-        np.argmax(np.hypot(*(shapely.get_coordinates(b)[[0, -1]] - G).T))][::-1])
-        for b in at_g]
-    signed = [_cross(L - G, (np.cos(h), np.sin(h))) for h in heads]
-    outer = (heads[int(np.argmin(signed))], heads[int(np.argmax(signed))])
+    heads, outer = _chains_at_g(seen)
     best = explain_by_folds(seen, G, L, SIDE, heads, outer=outer)
     assert best and all(len(e.folds) == 1 and e.agreement > 0.99 for e in best)
     for e in best:
@@ -162,3 +168,28 @@ def test_no_folding_is_searched_for_where_the_towel_does_not_hang_flat():
     off = towel_topology(without_kinds(towel.graph),
                          params=TopologyParameters(fold_model=False))
     assert off.fold_models == ()
+
+
+@pytest.mark.parametrize("where, way", [((0.3, 0.3), (True, False)),
+                                        ((0.6, 0.5), (False, False))])
+def test_the_bound_on_agreement_skips_only_foldings_that_cannot_reach_it(where, way):
+    # two folds through G (in the second case no folding tried from the chains at G
+    # alone shows every edge): every folding skipped for `at_least` scores below it
+    R = unfolded_rectangle(G, L, SIDE)
+    stack = _flat(R)
+    for (p, q), t, front in zip(((1, 2), (3, 2)), where, way, strict=True):
+        stack = fold_stack(stack, G, R[p] + t * (R[q] - R[p]) - G, keep_xy=L,
+                           to_front=front)
+    seen = _seen(stack, R)
+    heads, outer = _chains_at_g(seen)
+
+    def key(e):
+        return (tuple(tuple(np.round(d, 6)) for _, d in e.folds), e.to_front, e.turned)
+
+    every = {key(e): e.agreement for e in foldings(seen, G, L, SIDE, heads, outer=outer,
+                                                   max_folds=2)}
+    kept = {key(e) for e in foldings(seen, G, L, SIDE, heads, outer=outer, max_folds=2,
+                                     at_least=0.98)}
+    reach = {k for k, a in every.items() if a >= 0.98}
+    assert every and reach <= kept <= set(every)
+    assert (max(every.values()) > 0.99) == bool(reach) == bool(kept)

@@ -528,6 +528,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         ``by_folds`` (the same counts per number of folds, for the layered sets:
         :func:`_fold_counts`),
         ``ms_per_frame`` (median over the samples of each one's fastest run),
+        ``ms_per_frame_p95`` and ``ms_per_frame_max`` (the slow tail of the same),
         ``ms_per_stage``, ``baseline_ms_per_frame`` and ``ratio_to_baseline`` (from
         depth: :func:`opencv_baseline_seconds` on the same frames, and the median of
         each frame's analysis time over it, which stays put when the machine slows
@@ -626,6 +627,10 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "neighbour_visible_rate": _share(scored, "neighbour_visible"),
         "ms_per_frame": 1000 * float(np.median([t["total"] for t in timings]))
         if timings else 0.0,
+        # a camera loop waits for the slow frames too
+        "ms_per_frame_p95": 1000 * float(np.percentile([t["total"] for t in timings], 95))
+        if timings else 0.0,
+        "ms_per_frame_max": 1000 * max((t["total"] for t in timings), default=0.0),
         "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},
         "baseline_ms_per_frame": 1000 * float(np.median(baselines)) if baselines else None,
         "ratio_to_baseline": float(np.median(ratios)) if ratios else None,

@@ -161,8 +161,10 @@ def bench_towel(
                   f"and L right {r['strict_correct']}/{r['n']} ({r['edges_correct']} "
                   "with a fold read as the upper side allowed), chains at G "
                   f"{100 * r['grasp_chain_rate']:.1f}%; {grasps}; "
-                  f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms{baseline}); "
-                  f"{len(r['skipped'])} skipped, {len(r['failures'])} failed",
+                  f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms{baseline}; 95th "
+                  f"percentile {r['ms_per_frame_p95']:.1f}, slowest "
+                  f"{r['ms_per_frame_max']:.1f}); {len(r['skipped'])} skipped, "
+                  f"{len(r['failures'])} failed",
                   highlight=False)
     for f in r["failures"]:
         console.print(f"  failed {f['sample']}: {f['error']}", highlight=False)

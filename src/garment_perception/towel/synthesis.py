@@ -206,15 +206,20 @@ def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> li
     return turned + stays if to_front else stays + turned
 
 
-def _side_of(a: np.ndarray, b: np.ndarray, rectangle: np.ndarray, tolerance: float) -> int:
-    """Return the rectangle side (0 to 3) a segment lies along, or :data:`FOLD_LINE`."""
-    for k in range(4):
-        p, q = rectangle[k], rectangle[(k + 1) % 4]
-        t = (q - p) / max(np.hypot(*(q - p)), 1e-12)
-        off = [abs(t[0] * (x[1] - p[1]) - t[1] * (x[0] - p[0])) for x in (a, b)]
-        if max(off) <= tolerance:
-            return k
-    return FOLD_LINE
+def _sides_of(a: np.ndarray, b: np.ndarray, rectangle: np.ndarray,
+              tolerance: float) -> np.ndarray:
+    """Return the rectangle side (0 to 3) or :data:`FOLD_LINE` of each segment a[i]-b[i].
+
+    O(n) for n segments.
+    """
+    p, q = rectangle, np.roll(rectangle, -1, axis=0)
+    t = (q - p) / np.maximum(np.hypot(*(q - p).T), 1e-12)[:, None]
+
+    def off(x):  # (n, 4): each point's distance from each side's line
+        return np.abs(t[:, 0] * (x[:, 1, None] - p[:, 1]) - t[:, 1] * (x[:, 0, None] - p[:, 0]))
+
+    along = np.maximum(off(a), off(b)) <= tolerance
+    return np.where(along.any(axis=1), along.argmax(axis=1), FOLD_LINE)
 
 
 def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) -> list:
@@ -247,31 +252,32 @@ def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) ->
     for poly, A in pieces:
         poly = poly if isinstance(poly, shapely.Polygon) else shapely.Polygon(poly)
         back = np.linalg.inv(A)
-        hidden = covered.buffer(tolerance)
         xy = np.asarray(poly.exterior.coords)
-        flat = xy @ back[:2, :2].T + back[:2, 2]
-        for i in range(len(xy) - 1):
-            if np.hypot(*(xy[i + 1] - xy[i])) < 1e-6:
-                continue
-            seen = shapely.difference(shapely.LineString(xy[i:i + 2]), hidden)
-            # unfolded, a hem lies on its side to rounding: a fold line a hair's
-            # breadth from a side (a sliver of a flap) is still a fold
-            side = _side_of(flat[i], flat[i + 1], rectangle, 1e-2)
-            out += [(s, side) for s in shapely.get_parts(seen)
-                    if isinstance(s, shapely.LineString) and s.length > 1e-3]
+        keep = np.hypot(*np.diff(xy, axis=0).T) >= 1e-6
+        a, b = xy[:-1][keep], xy[1:][keep]
+        flat_a, flat_b = (x @ back[:2, :2].T + back[:2, 2] for x in (a, b))
+        # unfolded, a hem lies on its side to rounding: a fold line a hair's breadth
+        # from a side (a sliver of a flap) is still a fold
+        sides = _sides_of(flat_a, flat_b, rectangle, 1e-2)
+        seen = shapely.difference(shapely.linestrings(np.stack([a, b], axis=1)),
+                                  covered.buffer(tolerance))
+        parts, index = shapely.get_parts(seen, return_index=True)
+        out += [(s, int(sides[i])) for s, i in zip(parts, index, strict=True)
+                if isinstance(s, shapely.LineString) and s.length > 1e-3]
         covered = _area(shapely.union(covered, poly, grid_size=_GRID))
     return out
 
 
 def _sample(lines, step: float) -> np.ndarray:
-    """Points every ``step`` pixels along each line (ends included)."""
-    pts = []
-    for line in lines:
-        n = max(int(np.ceil(line.length / step)), 1)
-        pts.append(shapely.get_coordinates(
-            shapely.line_interpolate_point(line, np.linspace(0.0, 1.0, n + 1),
-                                           normalized=True)))
-    return np.vstack(pts) if pts else np.zeros((0, 2))
+    """Points every ``step`` pixels along each line (ends included). O(n) for n points."""
+    lines = np.asarray(list(lines), dtype=object)
+    if not len(lines):
+        return np.zeros((0, 2))
+    n = np.maximum(np.ceil(shapely.length(lines) / step).astype(int), 1)
+    line = np.repeat(np.arange(len(lines)), n + 1)
+    k = np.arange(len(line)) - np.repeat(np.cumsum(n + 1) - (n + 1), n + 1)
+    return shapely.get_coordinates(shapely.line_interpolate_point(
+        lines[line], k / n[line], normalized=True))
 
 
 def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) -> float:
@@ -302,8 +308,8 @@ def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) 
     >>> a = [shapely.LineString([(0, 0), (10, 0)])]
     >>> border_agreement(a, a)
     1.0
-    >>> round(border_agreement(a, [shapely.LineString([(0, 0), (20, 0)])]), 3)
-    0.706
+    >>> round(border_agreement(a, [shapely.LineString([(0, 0), (21, 0)])]), 3)
+    0.737
     >>> border_agreement(a, [])
     0.0
     """
@@ -414,7 +420,8 @@ def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
 
 
 def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
-             max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97):
+             max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97,
+             at_least: float = 0.0):
     """Fold the unfolded towel every way the chains at G allow, and score each folding.
 
     Parameters
@@ -437,19 +444,24 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     outline_iou : float, default 0.97
         A folding's outline must overlap the seen one this well (intersection over
         union) before the ways its flaps went are tried.
+    at_least : float, default 0
+        The ways a folding's flaps went are not tried when none of them can reach this
+        agreement: whatever the order, only the layers' borders show, so the share of
+        ``seen`` near some border bounds every order's :func:`border_agreement`.
 
     Yields
     ------
     FoldExplanation
-        Each folding whose outline matches, with every way its flaps went (fewer folds
-        through ``G`` first, each also followed by a lower fold), its
-        :attr:`~FoldExplanation.agreement` with ``seen``.
+        Each folding whose outline matches (and that can reach ``at_least``), with
+        every way its flaps went (fewer folds through ``G`` first, each also followed
+        by a lower fold), its :attr:`~FoldExplanation.agreement` with ``seen``.
 
     Notes
     -----
     For k chains at ``G`` and f folds, at most ``2 (2k)(4k)...(2^(f-1) k)`` line
     sequences are folded (O(f P V log V) each), and ``2^(f+1)`` flap orders of the
-    few whose outline matches are drawn (:func:`visible_borders`).
+    few whose outline matches and whose borders hold the edges seen are drawn
+    (:func:`visible_borders`, the costly step).
     """
     G = np.asarray(grasp_xy, dtype=np.float64)
     L = np.asarray(lowest_xy, dtype=np.float64)
@@ -459,29 +471,40 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     if outline.is_empty or outline.area <= 0:
         return
     start = [(shapely.Polygon(rectangle), np.eye(3))]
+    seen_points = shapely.points(_sample(seen, 2.0))  # border_agreement's own samples
     lowers = _lower_lines(outline, seen, G, L, tolerance)
+    stacks = {(): start}  # the folded stack after each sequence of (line, way) tried
+
+    def fold(lines, fronts):
+        key = ()
+        for (p, d), front in zip(lines, fronts, strict=True):
+            last, key = key, (*key, (*p, *d, front))
+            if key not in stacks:  # sequences share their first folds: fold those once
+                keep = L if np.allclose(p, G) else G
+                stacks[key] = fold_stack(stacks[last], p, d, keep_xy=keep, to_front=front)
+            if stacks[key] is None:
+                return None
+        return stacks[key]
+
     for angles in _line_sequences(np.asarray(headings, float), tuple(outer), L - G,
                                   max_folds):
         through_g = [(G, _unit(a)) for a in angles]
         for lines in (through_g, *([*through_g, last] for last in lowers)):
-            def fold(fronts, lines=lines):
-                stack = start
-                for (p, d), front in zip(lines, fronts, strict=True):
-                    keep = L if np.allclose(p, G) else G
-                    stack = fold_stack(stack, p, d, keep_xy=keep, to_front=front)
-                    if stack is None:
-                        return None
-                return stack
-
-            shape = fold([True] * len(lines))  # the outline is the same either way
+            shape = fold(lines, [True] * len(lines))  # the outline is the same either way
             if shape is None:
                 continue
             union = _area(shapely.union_all([q for q, _ in shape], grid_size=_GRID))
             if shapely.area(shapely.intersection(union, outline, grid_size=_GRID)) < \
                     outline_iou * shapely.area(shapely.union(union, outline, grid_size=_GRID)):
                 continue
+            # the flap order moves the layers, not their borders: the share of the
+            # edges seen that lie on some border caps the agreement of every order
+            on = float(np.mean(shapely.distance(seen_points, shapely.multilinestrings(
+                [q.exterior for q, _ in shape])) <= tolerance))
+            if 2 * on / (1 + on) < at_least:
+                continue
             for fronts in itertools.product((True, False), repeat=len(lines)):
-                stack = fold(fronts)
+                stack = fold(lines, fronts)
                 for turned in (False, True):
                     pieces = tuple((np.asarray(q.exterior.coords)[:-1], A)
                                    for q, A in (stack[::-1] if turned else stack))
@@ -532,7 +555,7 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     G = np.asarray(grasp_xy, dtype=np.float64)
     found, perfect = [], None
     for e in foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
-                      **options):
+                      at_least=agreement - tie, **options):  # a tie may fall short
         # the foldings come with ever more folds through G: once one shows every edge
         # exactly, none after it can beat it or tie with as few folds
         if perfect is not None and sum(np.allclose(p, G) for p, _ in e.folds) > perfect:
