@@ -193,3 +193,23 @@ def test_the_bound_on_agreement_skips_only_foldings_that_cannot_reach_it(where, 
     reach = {k for k, a in every.items() if a >= 0.98}
     assert every and reach <= kept <= set(every)
     assert (max(every.values()) > 0.99) == bool(reach) == bool(kept)
+
+
+def test_a_fold_line_hidden_behind_the_flap_in_front_is_found_from_its_flap_s_side():
+    # two folds through G, both flaps in front: the second flap hides the first fold
+    # line, and the chain seen at G is the side the first fold turned over
+    R = unfolded_rectangle(G, L, SIDE)
+    lines = [R[1] + 0.6 * (R[2] - R[1]) - G, R[3] + 0.7 * (R[2] - R[3]) - G]
+    stack = _flat(R)
+    for d in lines:
+        stack = fold_stack(stack, G, d, keep_xy=L, to_front=True)
+    seen = _seen(stack, R)
+    heads, outer = _chains_at_g(seen)
+    shown = [e.agreement for e in foldings(seen, G, L, SIDE, heads, outer=outer,
+                                           max_folds=2)]
+    assert max(shown, default=0.0) < 0.98  # not from the lines seen at G alone
+    best = explain_by_folds(seen, G, L, SIDE, heads, outer=outer, max_folds=2)
+    assert best and all(len(e.folds) == 2 and e.agreement > 0.99 for e in best)
+    for e in best:
+        for (_, u), d in zip(e.folds, lines, strict=True):
+            assert np.degrees(np.arccos(min(abs(u @ d) / np.hypot(*d), 1.0))) < 0.5

@@ -382,8 +382,13 @@ def _outline(lines, gap: float = 2.0) -> shapely.Geometry:
 
 
 def _line_sequences(headings: np.ndarray, outer: tuple, lowest: np.ndarray,
-                    max_folds: int):
-    """Fold lines through G (angles, folding order), last one along an outer chain."""
+                    max_folds: int, sides: tuple = ()):
+    """Fold lines through G (angles, folding order), last one along an outer chain.
+
+    An earlier fold's line is a chain seen at G turned back through the later folds,
+    or, where a flap in front hides it, the line that turned one of the rectangle's
+    ``sides`` at G (headings) onto such a chain: the flap's hem is seen instead.
+    """
     yield ()
     for n in range(1, max_folds + 1):
         partial = [(a,) for a in _distinct(outer, ())]  # built from the last fold back
@@ -392,7 +397,8 @@ def _line_sequences(headings: np.ndarray, outer: tuple, lowest: np.ndarray,
             for later in partial:
                 options = set()
                 for h in headings:
-                    options |= _turned_back(float(h), later, lowest)
+                    back = _turned_back(float(h), later, lowest)
+                    options |= back | {(b + side) / 2 for b in back for side in sides}
                 grown += [(a, *later) for a in _distinct(options, later)]
             partial = grown
         yield from partial
@@ -421,7 +427,7 @@ def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
 
 def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
              max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97,
-             at_least: float = 0.0):
+             at_least: float = 0.0, hidden_folds: bool = False):
     """Fold the unfolded towel every way the chains at G allow, and score each folding.
 
     Parameters
@@ -448,6 +454,10 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
         The ways a folding's flaps went are not tried when none of them can reach this
         agreement: whatever the order, only the layers' borders show, so the share of
         ``seen`` near some border bounds every order's :func:`border_agreement`.
+    hidden_folds : bool, default False
+        Also try earlier fold lines that no chain at ``G`` shows: a flap in front may
+        hide a fold line and show instead the side it turned onto a chain (about three
+        times as many line sequences per earlier fold).
 
     Yields
     ------
@@ -486,8 +496,10 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                 return None
         return stacks[key]
 
+    sides = tuple(float(np.arctan2(*(rectangle[k] - G)[::-1]))
+                  for k in (1, 3)) if hidden_folds else ()
     for angles in _line_sequences(np.asarray(headings, float), tuple(outer), L - G,
-                                  max_folds):
+                                  max_folds, sides):
         through_g = [(G, _unit(a)) for a in angles]
         for lines in (through_g, *([*through_g, last] for last in lowers)):
             shape = fold(lines, [True] * len(lines))  # the outline is the same either way
@@ -553,22 +565,26 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     [(0, 1.0), (0, 1.0)]
     """
     G = np.asarray(grasp_xy, dtype=np.float64)
-    found, perfect = [], None
-    for e in foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
-                      at_least=agreement - tie, **options):  # a tie may fall short
-        # the foldings come with ever more folds through G: once one shows every edge
-        # exactly, none after it can beat it or tie with as few folds
-        if perfect is not None and sum(np.allclose(p, G) for p, _ in e.folds) > perfect:
-            break
-        found.append(e)
-        if e.agreement >= 1.0 - 1e-12:
-            perfect = len(e.folds) if perfect is None else min(perfect, len(e.folds))
-    found.sort(key=lambda e: (-round(e.agreement / tie), len(e.folds)))
-    if not found or found[0].agreement < agreement:
-        return ()
-    # a fold more that shows nothing more is not seen: the fewest folds explain it
-    return tuple(e for e in found if e.agreement >= found[0].agreement - tie
-                 and len(e.folds) == len(found[0].folds))
+    seen = list(seen)
+    # fold lines hidden behind a flap are tried only when the lines seen explain nothing:
+    # they triple the search, and most towels show their fold lines at G
+    for hidden in (False, True):
+        found, perfect = [], None
+        for e in foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
+                          at_least=agreement - tie, hidden_folds=hidden, **options):
+            # the foldings come with ever more folds through G: once one shows every
+            # edge exactly, none after it can beat it or tie with as few folds
+            if perfect is not None and sum(np.allclose(p, G) for p, _ in e.folds) > perfect:
+                break
+            found.append(e)
+            if e.agreement >= 1.0 - 1e-12:
+                perfect = len(e.folds) if perfect is None else min(perfect, len(e.folds))
+        found.sort(key=lambda e: (-round(e.agreement / tie), len(e.folds)))
+        if found and found[0].agreement >= agreement:
+            # a fold more that shows nothing more is not seen: the fewest folds explain it
+            return tuple(e for e in found if e.agreement >= found[0].agreement - tie
+                         and len(e.folds) == len(found[0].folds))
+    return ()
 
 
 # --- what an explanation says ------------------------------------------------------------
