@@ -551,6 +551,13 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
         same edges (a fold may hide what another shows): what they disagree on is
         not known. A folding with a fold more that shows nothing more is left out.
 
+    Notes
+    -----
+    The fold lines seen at ``G`` are tried first; only when no folding of theirs
+    reaches ``agreement`` is the search run again with fold lines hidden behind a flap
+    (:func:`foldings` with ``hidden_folds=True``), which costs about three times as
+    much per earlier fold.
+
     Examples
     --------
     A flat towel, held by a corner, shows its four sides; no folding is needed (seen
