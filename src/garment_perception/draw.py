@@ -406,6 +406,26 @@ def _draw_arrangement(image, arrangement, corners, lower_half) -> None:
                     (60, 60, 60), 1, cv2.LINE_AA)
 
 
+def _draw_creases(image, explanation, corners, lower_on: str) -> None:
+    """Draw a folding's creases on the unfolded-towel panel.
+
+    The panel's corners are ``G, N1, L, N2`` (``N2`` the lower side's); the creases are
+    :meth:`~.towel.synthesis.FoldExplanation.creases`. The folding's rectangle
+    ``G, A, L, B`` is mapped affinely onto the panel: ``A`` is ``N2`` when it lies on
+    the image side ``lower_on`` of the diagonal.
+    """
+    G, A, L, _ = explanation.rectangle
+    axis, off = L - G, A - G
+    a_on = "left" if axis[0] * off[1] - axis[1] * off[0] > 0 else "right"
+    Gp, N1, _, N2 = corners
+    to = np.stack([N2 if a_on == lower_on else N1, N1 if a_on == lower_on else N2]) - Gp
+    M = to.T @ np.linalg.inv(np.stack([A - G, explanation.rectangle[3] - G]).T)
+    for crease in explanation.creases():
+        p, q = ((x - G) @ M.T + Gp for x in crease)
+        cv2.line(image, tuple(np.round(p).astype(int)), tuple(np.round(q).astype(int)),
+                 (40, 40, 40), 2, cv2.LINE_AA)
+
+
 def draw_towel(depth, analysis, *, panel: int = 260):
     """Draw a hanging-towel analysis: edges, layers, sides, corners and the unfolded towel.
 
@@ -429,7 +449,8 @@ def draw_towel(depth, analysis, *, panel: int = 260):
         arrangement: the diagonal layer along the diagonal, the others outward on their
         halves, ``m`` for mirrored; layer ``Lk`` is the one so labelled on the left),
         with the grasp corner, the lowest corner and the corner the first proposal
-        leads to.
+        leads to, and, where a folding of the unfolded towel shows the edges seen, its
+        creases (dark lines).
     """
     from garment_perception.live.loop import colourise_depth
 
@@ -473,7 +494,11 @@ def draw_towel(depth, analysis, *, panel: int = 260):
                        14 * width, 2 * width)
     lines = [f"layers: {len(topo.layers)}", f"configurations: {len(topo.configurations)}",
              f"ties: {topo.ties} (arrangements: {topo.arrangement_ties})",
-             f"lower side on the image {topo.best.lower_on}", ""]
+             f"lower side on the image {topo.best.lower_on}"]
+    if topo.fold_models:  # the creases drawn are the first tied folding's
+        lines.append(f"folded {len(topo.fold_models[0].folds)} times (creases dark; "
+                     f"{len(topo.fold_models)} tied)")
+    lines.append("")
     for i, p in enumerate(analysis.proposals[:3]):
         lines.append(f"{i + 1}. {p.kind} at ({p.pixel[0]:.0f}, {p.pixel[1]:.0f})")
         if i == 0:  # the first proposal's motion in full, the panel's width a line
@@ -491,6 +516,8 @@ def draw_towel(depth, analysis, *, panel: int = 260):
     if topo.arrangements:
         lower_half = topo.best.lower_on if topo.configurations else "left"
         _draw_arrangement(side_panel, topo.arrangements[0], (G, N1, L, N2), lower_half)
+    if topo.fold_models and topo.configurations:
+        _draw_creases(side_panel, topo.fold_models[0], (G, N1, L, N2), topo.best.lower_on)
     for (a, b), name in (((G, N1), "upper"), ((N1, L), "side_at_lowest"),
                          ((L, N2), "lower"), ((N2, G), "side_at_grasp")):
         seen = name in sides.values()

@@ -8,6 +8,7 @@ from garment_perception.towel.indicators import FOLD
 from garment_perception.towel.junctions import _graph_from_polylines
 from garment_perception.towel.synthesis import (
     FOLD_LINE,
+    FoldExplanation,
     border_agreement,
     border_labels,
     explain_by_folds,
@@ -142,14 +143,19 @@ def test_the_layer_holding_l_is_on_the_diagonal_and_the_flap_on_its_half():
     assert halves == {0: "left" if a_left else "right", 1: "diagonal"}
 
 
+def _one_fold_through_g(seed):
+    """A seeded layered towel with one fold, through G (no lower fold)."""
+    rng = np.random.default_rng([3, seed])
+    return next(t for t in (layered_towel(rng, folds=1) for _ in range(20))
+                if not any(e.kind == "fold" and min(np.hypot(*(e.polyline[[0, -1]] -
+                           t.graph.grasp_pixel).T)) > 1.0 for e in t.graph.edges))
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_one_fold_through_g_is_named_right_on_layered_towels(seed):
     # seeded towels with one fold through G (no lower fold): the folding found names
     # every chain at G as the truth does
-    rng = np.random.default_rng([3, seed])
-    towel = next(t for t in (layered_towel(rng, folds=1) for _ in range(20))
-                 if not any(e.kind == "fold" and min(np.hypot(*(e.polyline[[0, -1]] -
-                            t.graph.grasp_pixel).T)) > 1.0 for e in t.graph.edges))
+    towel = _one_fold_through_g(seed)
     graph, names = without_kinds(towel.graph), side_names(towel.meta())
     t = towel_topology(graph)
     assert t.fold_models and all(len(m.folds) == 1 for m in t.fold_models)
@@ -213,3 +219,69 @@ def test_a_fold_line_hidden_behind_the_flap_in_front_is_found_from_its_flap_s_si
     for e in best:
         for (_, u), d in zip(e.folds, lines, strict=True):
             assert np.degrees(np.arccos(min(abs(u @ d) / np.hypot(*d), 1.0))) < 0.5
+
+
+def test_the_creases_are_the_fold_lines_laid_flat_on_the_towel():
+    R = unfolded_rectangle(G, L, SIDE)
+    # the second fold line runs across the first flap too (four layers)
+    P1, P2 = R[1] + 0.9 * (R[2] - R[1]), R[3] + 0.5 * (R[2] - R[3])
+    stack = _flat(R)
+    for p in (P1, P2):
+        stack = fold_stack(stack, G, p - G, keep_xy=L, to_front=True)
+    assert len(stack) == 4
+    pieces = tuple((np.asarray(q.exterior.coords)[:-1], A) for q, A in stack)
+    creases = FoldExplanation(R, (), (True, True), False, pieces, 1.0).creases()
+    lines = shapely.multilinestrings(creases)
+    # the first fold's line, and the second's where the towel did not move, lie flat
+    # as they were folded; the second also creased the flap turned over by the first
+    for p in (P1, P2):
+        assert shapely.LineString([G, p]).difference(lines.buffer(1e-6)).length < 1e-6
+    assert lines.length > np.hypot(*(P1 - G)) + np.hypot(*(P2 - G)) + 1.0
+    assert shapely.Polygon(R).buffer(1e-6).covers(lines)
+    assert FoldExplanation(R, (), (), False, ((R, np.eye(3)),), 1.0).creases() == []
+
+
+def _true_creases(meta):
+    """The generator's creases, in pixels of the towel laid flat where its layer
+    holding the lowest corner hangs."""
+    w, h = meta["params"]["width"], meta["params"]["height"]
+    u, v = meta["steps"][0]["uv"]
+    far = shapely.Point((1 - u) * w, (1 - v) * h)
+    pieces = [(np.array(p["flat_m"]), np.array(p["to_px"])) for p in meta["pieces"]]
+    to_px = next(A for xy, A in pieces if shapely.Polygon(xy).buffer(1e-9).covers(far))
+    out = []
+    for xy, _ in pieces:
+        for p, q in zip(xy, np.roll(xy, -1, axis=0), strict=True):
+            on_side = any(abs(p[k] - s) < 1e-6 and abs(q[k] - s) < 1e-6
+                          for k, s in ((0, 0.0), (0, w), (1, 0.0), (1, h)))
+            if not on_side:
+                out.append(np.array([p, q]) @ to_px[:, :2].T + to_px[:, 2])
+    return shapely.multilinestrings(out)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_creases_of_the_folding_found_are_the_towel_s_own(seed):
+    towel = _one_fold_through_g(seed)
+    truth = _true_creases(towel.meta())
+    models = towel_topology(without_kinds(towel.graph)).fold_models
+    assert models
+    for m in models:
+        assert shapely.hausdorff_distance(shapely.multilinestrings(m.creases()),
+                                          truth) < 2.0
+
+
+def test_the_picture_draws_the_creases_on_the_unfolded_towel():
+    from dataclasses import replace
+
+    from garment_perception.draw import draw_towel
+    from garment_perception.towel import analyse_edge_graph
+
+    graph = without_kinds(_one_fold_through_g(0).graph)
+    result = analyse_edge_graph(graph)
+    assert result.topology.fold_models
+    unread = replace(result, topology=replace(result.topology, fold_models=()))
+    w = graph.image_size[0]
+    drawn, bare = (draw_towel(None, r)[:200, 2 * w:] for r in (result, unread))
+    changed = np.any(drawn != bare, axis=2)  # the panel's unfolded towel, above its text
+    assert changed.sum() > 100  # a dark line across it
+    assert drawn[changed].mean() < bare[changed].mean() - 80

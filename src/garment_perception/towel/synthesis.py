@@ -91,6 +91,44 @@ class FoldExplanation:
         """Return the visible borders: :func:`visible_borders` of :attr:`pieces`."""
         return visible_borders(self.pieces, self.rectangle)
 
+    def creases(self, *, tolerance: float = 0.5) -> list:
+        """Return where the towel is folded, on the unfolded towel.
+
+        Each layer's border, mapped back onto :attr:`rectangle` (the towel laid out
+        flat, in its pixels), runs along a side of the towel or along a crease; the
+        creases are the stretches along no side (within ``tolerance`` pixels). A crease
+        bounds a layer on each side of it and is listed once; a fold across earlier
+        folds leaves several stretches.
+
+        Returns
+        -------
+        list of ndarray of shape (2, 2)
+            Segments ``[[x0, y0], [x1, y1]]``, in pixels of :attr:`rectangle`.
+
+        Examples
+        --------
+        A towel folded once, from ``G`` to the middle of side ``A-L``:
+
+        >>> R = unfolded_rectangle([0, 0], [30, 40], np.arctan2(0, -1))
+        >>> d = (R[1] + R[2]) / 2 - R[0]
+        >>> stack = fold_stack([(shapely.Polygon(R), np.eye(3))], R[0], d, keep_xy=R[2],
+        ...                    to_front=True)
+        >>> pieces = tuple((np.asarray(q.exterior.coords)[:-1], A) for q, A in stack)
+        >>> once = FoldExplanation(R, ((R[0], d / np.hypot(*d)),), (True,), False, pieces,
+        ...                        1.0)
+        >>> [c.round(6).tolist() for c in once.creases()]
+        [[[0.0, 0.0], [15.0, 40.0]]]
+        """
+        out = {}
+        for corners, A in self.pieces:
+            a = (np.asarray(corners) - A[:2, 2]) @ np.linalg.inv(A[:2, :2]).T
+            b = np.roll(a, -1, axis=0)
+            crease = _sides_of(a, b, self.rectangle, tolerance) == FOLD_LINE
+            for p, q in zip(a[crease], b[crease], strict=True):
+                p, q = sorted((p, q), key=tuple)
+                out.setdefault((*np.round(p, 3), *np.round(q, 3)), np.array([p, q]))
+        return [out[k] for k in sorted(out)]
+
 
 def unfolded_rectangle(grasp_xy, lowest_xy, side_heading: float) -> np.ndarray:
     """Return the unfolded towel: the rectangle with diagonal ``G-L`` and a side at ``L``.

@@ -307,7 +307,9 @@ class TowelTopology:
         The foldings of the unfolded towel that best show the edges seen, where they
         were searched for and agree well enough to be read
         (:attr:`TopologyParameters.fold_model_agreement`); what they agree on is read
-        (:func:`fold_model_reading`).
+        (:func:`fold_model_reading`). Each one's creases on the towel laid flat
+        (:meth:`~garment_perception.towel.synthesis.FoldExplanation.creases`) are in
+        :meth:`to_dict` as ``creases_px``.
     """
 
     graph: EdgeGraph
@@ -344,7 +346,9 @@ class TowelTopology:
                 "arrangement_ties": self.arrangement_ties,
                 "fold_models": [{"folds": len(m.folds), "to_front": list(m.to_front),
                                  "turned": m.turned,
-                                 "agreement": round(float(m.agreement), 4)}
+                                 "agreement": round(float(m.agreement), 4),
+                                 "creases_px": [np.round(c, 2).tolist()
+                                                for c in m.creases()]}
                                 for m in self.fold_models]}
 
 
