@@ -285,3 +285,26 @@ def test_the_picture_draws_the_creases_on_the_unfolded_towel():
     changed = np.any(drawn != bare, axis=2)  # the panel's unfolded towel, above its text
     assert changed.sum() > 100  # a dark line across it
     assert drawn[changed].mean() < bare[changed].mean() - 80
+
+
+@pytest.mark.parametrize("way", [(True, True), (True, False), (False, True)])
+def test_every_chain_seen_at_g_leaves_along_a_ray_the_folds_leave(way):
+    from garment_perception.towel.synthesis import _rays_at_g
+
+    R = unfolded_rectangle(G, L, SIDE)
+    lines = [R[1] + 0.6 * (R[2] - R[1]) - G, R[3] + 0.7 * (R[2] - R[3]) - G]
+    stack = _flat(R)
+    for d, front in zip(lines, way, strict=True):
+        stack = fold_stack(stack, G, d, keep_xy=L, to_front=front)
+    heads, _ = _chains_at_g(_seen(stack, R))
+    sides = [np.arctan2(*(R[k] - G)[::-1]) for k in (1, 3)]
+    angles = [np.arctan2(*d[::-1]) for d in lines]
+
+    def worst(folds):  # the largest angle from a chain seen to the nearest ray
+        rays = _rays_at_g(sides, folds, L - G)
+        return np.abs(np.angle(np.exp(1j * (np.array(heads)[:, None] - rays)))).min(
+            axis=1).max()
+
+    assert np.degrees(worst(angles)) < 0.01
+    # the last fold 3 degrees off: its own line is seen at G, and now no ray meets it
+    assert np.degrees(worst([angles[0], angles[1] + np.radians(3.0)])) > 2.0

@@ -389,6 +389,21 @@ def _turned_back(heading: float, later: tuple, lowest: np.ndarray) -> set:
     return {float(np.angle(np.exp(1j * h))) for h in now}
 
 
+def _rays_at_g(sides: tuple, angles: tuple, lowest: np.ndarray) -> np.ndarray:
+    """Return the headings of every border that can leave G after folds through G.
+
+    The towel's two sides leave G; each fold turns the rays on its flap's side over
+    its line and adds the line, both ways (which way lies on cloth is not followed, so
+    some rays may have no border along them). O(f^2) for f folds.
+    """
+    rays = list(sides)
+    for fold in angles:
+        keep = _left_of(fold, lowest)
+        rays = [2 * fold - r if _left_of(fold, _unit(r)) * keep < -1e-9 else r
+                for r in rays] + [fold, fold + np.pi]
+    return np.asarray(rays)
+
+
 def _distinct(angles, used: tuple, within: float = np.radians(0.2)) -> list:
     """Angles apart from each other and from the lines ``used`` (as lines, mod pi)."""
     out = []
@@ -465,7 +480,8 @@ def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
 
 def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
              max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97,
-             at_least: float = 0.0, hidden_folds: bool = False):
+             at_least: float = 0.0, hidden_folds: bool = False,
+             ray_tolerance: float = np.radians(2.0)):
     """Fold the unfolded towel every way the chains at G allow, and score each folding.
 
     Parameters
@@ -496,6 +512,10 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
         Also try earlier fold lines that no chain at ``G`` shows: a flap in front may
         hide a fold line and show instead the side it turned onto a chain (about three
         times as many line sequences per earlier fold).
+    ray_tolerance : float, default 2 degrees
+        Radians: a sequence of fold lines is folded only when each of ``headings`` lies
+        this close to a border that its folds leave at ``G`` (worked out from the
+        angles alone: the sides at ``G`` turned over by the folds, and the fold lines).
 
     Yields
     ------
@@ -534,10 +554,15 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                 return None
         return stacks[key]
 
-    sides = tuple(float(np.arctan2(*(rectangle[k] - G)[::-1]))
-                  for k in (1, 3)) if hidden_folds else ()
-    for angles in _line_sequences(np.asarray(headings, float), tuple(outer), L - G,
-                                  max_folds, sides):
+    sides = tuple(float(np.arctan2(*(rectangle[k] - G)[::-1])) for k in (1, 3))
+    headings = np.asarray(headings, float)
+    for angles in _line_sequences(headings, tuple(outer), L - G, max_folds,
+                                  sides if hidden_folds else ()):
+        # every chain seen at G runs along a border leaving G: a sequence that leaves
+        # none along one cannot show it, and is not folded (the costly part)
+        off = np.angle(np.exp(1j * (headings[:, None] - _rays_at_g(sides, angles, L - G))))
+        if headings.size and np.abs(off).min(axis=1).max() > ray_tolerance:
+            continue
         through_g = [(G, _unit(a)) for a in angles]
         for lines in (through_g, *([*through_g, last] for last in lowers)):
             shape = fold(lines, [True] * len(lines))  # the outline is the same either way
