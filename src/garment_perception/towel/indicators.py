@@ -499,37 +499,45 @@ def parallel_sides_indicator(headings: np.ndarray, lower: Chain | None,
 
 
 def fold_model_indicator(names: np.ndarray, model_names: np.ndarray) -> np.ndarray:
-    """Score the chains at G by the names a folding of the unfolded towel gives them.
+    """Score the chains at G by the names foldings of the unfolded towel give them.
 
     Where a folding of the rectangle shows every edge seen
     (:func:`~garment_perception.towel.synthesis.explain_by_folds`), each chain at G lies
-    along one of its borders: a side of the towel or a fold. The indicator is +1 for the
-    reading that names every chain the folding names as it does, -1 for one that names
-    none so, linear between (the mean over the chains the folding names).
+    along one of its borders: a side of the towel or a fold. For one folding the
+    indicator is +1 for the reading that names every chain the folding names as it
+    does, -1 for one that names none so, linear between (the mean over the chains the
+    folding names). Several foldings can show the same edges equally well: a reading
+    scores as well as the folding it agrees with best, and the other indicators choose
+    among the foldings' readings.
 
     Parameters
     ----------
     names : ndarray of shape (n, k), int
         As in :func:`inclination_indicator`.
-    model_names : ndarray of shape (k,), int
-        The folding's name of each chain (indices into :data:`NAMES_AT_GRASP`), -1
+    model_names : ndarray of shape (k,) or (m, k), int
+        Each folding's name of each chain (indices into :data:`NAMES_AT_GRASP`), -1
         where it names none.
 
     Returns
     -------
     ndarray of shape (n,)
-        0 when the folding names no chain.
+        0 when no folding names a chain.
 
     Notes
     -----
-    O(n k).
+    O(n k m).
 
     Examples
     --------
     >>> fold_model_indicator(np.array([[0, 2], [1, 2], [1, 0]]), np.array([0, 2]))
     array([ 1.,  0., -1.])
+    >>> fold_model_indicator(np.array([[0, 2], [1, 2], [1, 0]]),
+    ...                      np.array([[0, 2], [1, 2]]))
+    array([1., 1., 0.])
     """
-    named = model_names >= 0
-    if not named.any():
-        return np.zeros(len(names))
-    return 2.0 * (names[:, named] == model_names[named]).mean(axis=1) - 1.0
+    out = np.full(len(names), -np.inf)
+    for row in np.atleast_2d(model_names):
+        named = row >= 0
+        if named.any():
+            out = np.maximum(out, 2.0 * (names[:, named] == row[named]).mean(axis=1) - 1.0)
+    return np.where(np.isfinite(out), out, 0.0)

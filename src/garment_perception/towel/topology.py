@@ -453,12 +453,14 @@ def _search_folds(g: EdgeGraph, chains_g: tuple, lines_g: list, chains_l: tuple,
 
 
 def _agreed(models: tuple, lines_g: list, polygons: list) -> tuple:
-    """Return what most foldings say: ``(reading or None, layer halves or None)``.
+    """Return what the foldings say: ``(readings or None, layer halves or None)``.
 
-    Each tied folding is as likely as the next, so each name, and each layer's half, is
-    the one more than half of them give (:func:`fold_model_reading`,
-    :func:`~garment_perception.towel.synthesis.layer_halves`); where none has a
-    majority, the foldings name nothing.
+    The readings are every folding's (:func:`fold_model_reading`, stacked: for each
+    image side of the lower side, an array of shape (m, k)); the indicators choose
+    among them. Each tied folding is as likely as the next, so each layer's half is
+    the one more than half of them give
+    (:func:`~garment_perception.towel.synthesis.layer_halves`); where none has a
+    majority, the foldings place it nowhere.
     """
     def majority(values):
         values = list(values)
@@ -468,8 +470,7 @@ def _agreed(models: tuple, lines_g: list, polygons: list) -> tuple:
     if not models:
         return None, None
     readings = [fold_model_reading(m, lines_g) for m in models]
-    reading = {side: np.array([majority(column.tolist()) for column in
-                               np.array([r[side] for r in readings]).T], dtype=np.int8)
+    reading = {side: np.array([r[side] for r in readings], dtype=np.int8)
                for side in (_LEFT, _RIGHT)}
     each = [layer_halves(m, polygons) for m in models]
     halves = {i: majority(e.get(i) for e in each) for i in range(len(polygons))}
@@ -574,8 +575,8 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
         Each chain at G's rise in metres (:func:`~garment_perception.towel.edges.edge_rise`),
         for :func:`~.indicators.fold_profile_indicator`; without, it is 0.
     model : dict, optional
-        A folding's reading (:func:`fold_model_reading`): for each image side of the
-        lower side, each chain at G's name, for
+        The tied foldings' readings (:func:`fold_model_reading`): for each image side of
+        the lower side, each folding's name of each chain at G (shape (m, k)), for
         :func:`~.indicators.fold_model_indicator`; without, it is 0.
     keep : int, default 20
         How many of the best configurations to return.
@@ -757,9 +758,10 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     polygons = [layer.polygon(g) for layer in layers]
     reading, model_halves = _agreed(models, lines_g, polygons)
     if reading is not None:  # a folding that shows every edge outranks the rules
+        fold = NAMES_AT_GRASP.index(FOLD)  # a fold in every folding, either way
         folds = known | frozenset(
-            e for c, a, b in zip(chains_g, reading[_LEFT], reading[_RIGHT], strict=True)
-            if a == b == NAMES_AT_GRASP.index(FOLD) for e in c.edges)
+            e for c, a, b in zip(chains_g, reading[_LEFT].T, reading[_RIGHT].T, strict=True)
+            if np.all(a == fold) and np.all(b == fold) for e in c.edges)
         apart = []
     configurations, ties = rank_configurations(
         chains_g, chains_l, folds, p, apart=tuple(apart), rises=rises, keep=keep,
