@@ -308,3 +308,17 @@ def test_every_chain_seen_at_g_leaves_along_a_ray_the_folds_leave(way):
     assert np.degrees(worst(angles)) < 0.01
     # the last fold 3 degrees off: its own line is seen at G, and now no ray meets it
     assert np.degrees(worst([angles[0], angles[1] + np.radians(3.0)])) > 2.0
+
+
+def test_foldings_that_tie_and_name_the_chains_differently_are_reported():
+    from garment_perception.towel import analyse_edge_graph
+
+    def warned(towel):
+        result = analyse_edge_graph(without_kinds(towel.graph))
+        assert result.topology.fold_models
+        return [w for w in result.warnings if "foldings of the unfolded towel" in w]
+
+    # sample 109 of `garment simulate dataset --kind towel-layered --seed 10`: two
+    # folds, four foldings show its edges, read two ways
+    assert len(warned(layered_towel(np.random.default_rng([10, 109])))) == 1
+    assert warned(_one_fold_through_g(0)) == []

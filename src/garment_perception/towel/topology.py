@@ -306,8 +306,9 @@ class TowelTopology:
     fold_models : tuple of FoldExplanation
         The foldings of the unfolded towel that best show the edges seen, where they
         were searched for and agree well enough to be read
-        (:attr:`TopologyParameters.fold_model_agreement`); what they agree on is read
-        (:func:`fold_model_reading`). Each one's creases on the towel laid flat
+        (:attr:`TopologyParameters.fold_model_agreement`); each one's reading
+        (:func:`fold_model_reading`) is a hypothesis the indicators choose among, and
+        the layers' halves are what most of them say. Each one's creases on the towel laid flat
         (:meth:`~garment_perception.towel.synthesis.FoldExplanation.creases`) are in
         :meth:`to_dict` as ``creases_px``.
     """
