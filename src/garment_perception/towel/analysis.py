@@ -26,13 +26,7 @@ from garment_perception.towel.edges import (
 )
 from garment_perception.towel.graph import EdgeGraph
 from garment_perception.towel.grasp import grasp_proposals, visible_corners
-from garment_perception.towel.topology import (
-    TopologyParameters,
-    TowelTopology,
-    _chain_polyline,
-    fold_model_reading,
-    towel_topology,
-)
+from garment_perception.towel.topology import TopologyParameters, TowelTopology, towel_topology
 
 __all__ = ["TowelAnalysis", "analyse_edge_graph", "analyse_towel", "top_of_mask"]
 
@@ -109,15 +103,6 @@ def _border_warning(mask: np.ndarray) -> tuple:
             "may be out of view",)
 
 
-def _fold_readings(topology: TowelTopology) -> int:
-    """How many different names the tied foldings give the chains at G (0 without)."""
-    if not topology.fold_models or not topology.configurations:
-        return 0
-    lines = [_chain_polyline(topology.graph, c) for c in topology.chains_at_grasp]
-    side = topology.best.lower_on
-    return len({tuple(fold_model_reading(m, lines)[side]) for m in topology.fold_models})
-
-
 def _finish(topology: TowelTopology, depth_m, K, mask, detection, warnings, seconds,
             t0) -> TowelAnalysis:
     corners = visible_corners(topology, depth_m=depth_m, K=K, mask=mask)
@@ -127,11 +112,10 @@ def _finish(topology: TowelTopology, depth_m, K, mask, detection, warnings, seco
                     "from the edges at the grasp and lowest points only")
     if topology.ties:
         warnings = (*warnings, f"the best configuration is tied with {topology.ties} other")
-    readings = _fold_readings(topology)
-    if readings > 1:
+    if topology.fold_readings > 1:
         warnings = (*warnings, f"{len(topology.fold_models)} foldings of the unfolded towel "
-                    f"show the edges equally well and name the chains at G {readings} "
-                    "ways: the indicators chose among them")
+                    "show the edges equally well and name the chains at G "
+                    f"{topology.fold_readings} ways: the indicators chose among them")
     seconds = {**seconds, "topology_and_grasps": time.perf_counter() - t0}
     seconds["total"] = sum(v for k, v in seconds.items() if k != "total")
     return TowelAnalysis(topology, corners, proposals, detection, warnings, seconds)

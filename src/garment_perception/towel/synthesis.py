@@ -159,15 +159,17 @@ def unfolded_rectangle(grasp_xy, lowest_xy, side_heading: float) -> np.ndarray:
     return np.array([G, A, L, G + L - A])
 
 
-def _half_plane(point: np.ndarray, direction: np.ndarray, toward) -> shapely.Polygon:
-    """Return the half-plane left of the line through ``point`` along ``direction``, or right.
+def _half_planes(point: np.ndarray, direction: np.ndarray, keep_xy) -> np.ndarray:
+    """Return the two half-planes of the line through ``point`` along unit ``direction``.
 
-    ``toward`` is a point on the wanted side (or +1 / -1 for left / right).
+    The first holds ``keep_xy``, the second the other side (shapely polygons reaching
+    ``_FAR`` pixels).
     """
     n = np.array([-direction[1], direction[0]])
-    sign = toward if np.isscalar(toward) else np.sign(n @ (np.asarray(toward) - point))
+    n = n * (np.sign(n @ (np.asarray(keep_xy, dtype=np.float64) - point)) or 1.0)
     a, b = point - _FAR * direction, point + _FAR * direction
-    return shapely.Polygon([a, b, b + sign * _FAR * n, a + sign * _FAR * n])
+    return shapely.polygons(np.array([[a, b, b + side * _FAR * n, a + side * _FAR * n]
+                                      for side in (1.0, -1.0)]))
 
 
 def _reflection(point: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -229,8 +231,7 @@ def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> li
     p = np.asarray(point, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
     d = d / np.hypot(*d)
-    keep = _half_plane(p, d, keep_xy)
-    lift = _half_plane(p, d, np.asarray(keep_xy) + 2 * (p - np.asarray(keep_xy)))
+    keep, lift = _half_planes(p, d, keep_xy)
     shapes = np.array([poly for poly, _ in pieces], dtype=object)
     stays, flaps = [], []
     for half, out in ((keep, stays), (lift, flaps)):
@@ -285,25 +286,30 @@ def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) ->
     One line difference per border segment against the union of the layers in front:
     O(P^2 V log V) for P layers of V corners.
     """
-    covered = shapely.Polygon()
-    out = []
-    for poly, A in pieces:
-        poly = poly if isinstance(poly, shapely.Polygon) else shapely.Polygon(poly)
-        back = np.linalg.inv(A)
-        xy = np.asarray(poly.exterior.coords)
+    polys = [p if isinstance(p, shapely.Polygon) else shapely.Polygon(p) for p, _ in pieces]
+    if not polys:
+        return []
+    # what lies in front of each layer: the union of the layers before it
+    covered = [shapely.Polygon()]
+    for poly in polys[:-1]:
+        covered.append(_area(shapely.union(covered[-1], poly, grid_size=_GRID)))
+    segments, layer = [], []
+    for k, poly in enumerate(polys):
+        xy = shapely.get_coordinates(poly.exterior)
         keep = np.hypot(*np.diff(xy, axis=0).T) >= 1e-6
-        a, b = xy[:-1][keep], xy[1:][keep]
-        flat_a, flat_b = (x @ back[:2, :2].T + back[:2, 2] for x in (a, b))
-        # unfolded, a hem lies on its side to rounding: a fold line a hair's breadth
-        # from a side (a sliver of a flap) is still a fold
-        sides = _sides_of(flat_a, flat_b, rectangle, 1e-2)
-        seen = shapely.difference(shapely.linestrings(np.stack([a, b], axis=1)),
-                                  covered.buffer(tolerance))
-        parts, index = shapely.get_parts(seen, return_index=True)
-        out += [(s, int(sides[i])) for s, i in zip(parts, index, strict=True)
-                if isinstance(s, shapely.LineString) and s.length > 1e-3]
-        covered = _area(shapely.union(covered, poly, grid_size=_GRID))
-    return out
+        segments.append(np.stack([xy[:-1][keep], xy[1:][keep]], axis=1))
+        layer.append(np.full(int(keep.sum()), k))
+    segments, layer = np.concatenate(segments), np.concatenate(layer)
+    back = np.linalg.inv(np.array([A for _, A in pieces]))[layer]
+    flat = np.einsum("nij,nsj->nsi", back[:, :2, :2], segments) + back[:, None, :2, 2]
+    # unfolded, a hem lies on its side to rounding: a fold line a hair's breadth from
+    # a side (a sliver of a flap) is still a fold
+    sides = _sides_of(flat[:, 0], flat[:, 1], rectangle, 1e-2)
+    hidden = shapely.buffer(np.array(covered, dtype=object), tolerance)[layer]
+    seen = shapely.difference(shapely.linestrings(segments), hidden)
+    parts, index = shapely.get_parts(seen, return_index=True)
+    keep = (shapely.get_type_id(parts) == 1) & (shapely.length(parts) > 1e-3)
+    return [(s, int(sides[i])) for s, i in zip(parts[keep], index[keep], strict=True)]
 
 
 def _sample(lines, step: float) -> np.ndarray:
@@ -353,10 +359,16 @@ def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) 
     """
     if not len(shown) or not len(seen):
         return 0.0
-    a, b = shapely.multilinestrings(list(shown)), shapely.multilinestrings(list(seen))
-    share = [float(np.mean(shapely.distance(shapely.points(_sample(x, step)), y)
-                           <= tolerance)) for x, y in ((shown, b), (seen, a))]
-    return 0.0 if min(share) == 0 else 2 * share[0] * share[1] / (share[0] + share[1])
+    return _agreement(shown, shapely.points(_sample(seen, step)),
+                      shapely.multilinestrings(list(seen)), tolerance, step)
+
+
+def _agreement(shown, seen_points, seen_lines, tolerance: float, step: float) -> float:
+    """:func:`border_agreement` with the seen lines' samples and geometry made once."""
+    shares = (shapely.distance(shapely.points(_sample(shown, step)), seen_lines),
+              shapely.distance(seen_points, shapely.multilinestrings(list(shown))))
+    a, b = (float(np.mean(d <= tolerance)) for d in shares)
+    return 0.0 if min(a, b) == 0 else 2 * a * b / (a + b)
 
 
 # --- the search ------------------------------------------------------------------------
@@ -540,6 +552,7 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
         return
     start = [(shapely.Polygon(rectangle), np.eye(3))]
     seen_points = shapely.points(_sample(seen, 2.0))  # border_agreement's own samples
+    seen_lines = shapely.multilinestrings(seen)
     lowers = _lower_lines(outline, seen, G, L, tolerance)
     stacks = {(): start}  # the folded stack after each sequence of (line, way) tried
 
@@ -548,7 +561,7 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
         for (p, d), front in zip(lines, fronts, strict=True):
             last, key = key, (*key, (*p, *d, front))
             if key not in stacks:  # sequences share their first folds: fold those once
-                keep = L if np.allclose(p, G) else G
+                keep = L if np.hypot(*(p - G)) < 1e-9 else G
                 stacks[key] = fold_stack(stacks[last], p, d, keep_xy=keep, to_front=front)
             if stacks[key] is None:
                 return None
@@ -583,9 +596,9 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                 for turned in (False, True):
                     pieces = tuple((np.asarray(q.exterior.coords)[:-1], A)
                                    for q, A in (stack[::-1] if turned else stack))
-                    score = border_agreement(
-                        [b for b, _ in visible_borders(pieces, rectangle)], seen,
-                        tolerance=tolerance)
+                    shown = [b for b, _ in visible_borders(pieces, rectangle)]
+                    score = _agreement(shown, seen_points, seen_lines, tolerance,
+                                       2.0) if shown else 0.0
                     yield FoldExplanation(rectangle, tuple(lines), fronts, turned, pieces,
                                           score)
 
@@ -644,7 +657,8 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
                           at_least=agreement - tie, hidden_folds=hidden, **options):
             # the foldings come with ever more folds through G: once one shows every
             # edge exactly, none after it can beat it or tie with as few folds
-            if perfect is not None and sum(np.allclose(p, G) for p, _ in e.folds) > perfect:
+            if perfect is not None and sum(np.hypot(*(p - G)) < 1e-9
+                                           for p, _ in e.folds) > perfect:
                 break
             found.append(e)
             if e.agreement >= 1.0 - 1e-12:

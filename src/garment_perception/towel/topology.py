@@ -311,6 +311,9 @@ class TowelTopology:
         the layers' halves are what most of them say. Each one's creases on the towel laid flat
         (:meth:`~garment_perception.towel.synthesis.FoldExplanation.creases`) are in
         :meth:`to_dict` as ``creases_px``.
+    fold_readings : int
+        How many different names the foldings give the chains at G (0 where none was
+        read; more than 1: the edges alone do not tell them apart).
     """
 
     graph: EdgeGraph
@@ -326,6 +329,7 @@ class TowelTopology:
     arrangements: tuple = ()
     arrangement_ties: int = 0
     fold_models: tuple = ()
+    fold_readings: int = 0
 
     @property
     def best(self) -> TowelConfiguration:
@@ -350,7 +354,8 @@ class TowelTopology:
                                  "agreement": round(float(m.agreement), 4),
                                  "creases_px": [np.round(c, 2).tolist()
                                                 for c in m.creases()]}
-                                for m in self.fold_models]}
+                                for m in self.fold_models],
+                "fold_readings": self.fold_readings}
 
 
 def named_halves(layers: list, configuration: TowelConfiguration, *,
@@ -780,6 +785,9 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
         model_halves=model_halves,
         unplaced=() if not model_halves else set(range(len(layers))) - set(model_halves),
         weights=p.weights, keep=keep)
+    readings = 0 if reading is None else len(
+        {(*a, *b) for a, b in zip(reading[_LEFT], reading[_RIGHT], strict=True)})
     return TowelTopology(g, grasp, lowest.id, layers, diagonal, folds, chains_g, chains_l,
-                         configurations, ties, arrangements, arrangement_ties, models)
+                         configurations, ties, arrangements, arrangement_ties, models,
+                         readings)
 
