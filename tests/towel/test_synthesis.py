@@ -322,3 +322,17 @@ def test_foldings_that_tie_and_name_the_chains_differently_are_reported():
     # folds, four foldings show its edges, read two ways
     assert len(warned(layered_towel(np.random.default_rng([10, 109])))) == 1
     assert warned(_one_fold_through_g(0)) == []
+
+
+def test_a_folding_that_agrees_only_fairly_well_sends_the_search_on(monkeypatch):
+    # sample 21 of `garment simulate dataset --kind towel-layered --seed 0`: from the
+    # fold lines seen at G the best folding agrees 0.99; one with a fold line hidden
+    # behind a flap shows every edge
+    from garment_perception.towel import synthesis
+
+    graph = without_kinds(layered_towel(np.random.default_rng([0, 21])).graph)
+    assert max(m.agreement for m in towel_topology(graph).fold_models) > 0.999
+    monkeypatch.setattr(synthesis.explain_by_folds, "__kwdefaults__",
+                        {**synthesis.explain_by_folds.__kwdefaults__, "confident": 0.98})
+    fair = towel_topology(graph).fold_models
+    assert fair and 0.98 <= max(m.agreement for m in fair) < 0.995

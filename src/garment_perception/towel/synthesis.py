@@ -605,7 +605,7 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
 
 def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *,
                      outer: tuple, agreement: float = 0.98, tie: float = 1e-3,
-                     **options) -> tuple:
+                     confident: float = 0.995, **options) -> tuple:
     """Return the foldings of the unfolded towel that best show the edges seen.
 
     Parameters
@@ -616,6 +616,9 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
         The least :func:`border_agreement` a folding must reach.
     tie : float, default 1e-3
         Foldings this close to the best agreement are as good as it.
+    confident : float, default 0.995
+        A folding from the fold lines seen at ``G`` that agrees this well ends the
+        search; below it, fold lines hidden behind a flap are tried as well.
     **options
         ``max_folds``, ``tolerance`` and ``outline_iou`` of :func:`foldings`.
 
@@ -630,9 +633,9 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     Notes
     -----
     The fold lines seen at ``G`` are tried first; only when no folding of theirs
-    reaches ``agreement`` is the search run again with fold lines hidden behind a flap
-    (:func:`foldings` with ``hidden_folds=True``), which costs about three times as
-    much per earlier fold.
+    reaches ``confident`` is the search run again with fold lines hidden behind a flap
+    as well (:func:`foldings` with ``hidden_folds=True``, about three times as many
+    sequences per earlier fold), and its best kept.
 
     Examples
     --------
@@ -649,8 +652,9 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     """
     G = np.asarray(grasp_xy, dtype=np.float64)
     seen = list(seen)
-    # fold lines hidden behind a flap are tried only when the lines seen explain nothing:
-    # they triple the search, and most towels show their fold lines at G
+    # fold lines hidden behind a flap are tried only when the lines seen explain the
+    # edges less than well: they triple the search, and most towels show their fold
+    # lines at G (the second search holds the first's sequences)
     for hidden in (False, True):
         found, perfect = [], None
         for e in foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
@@ -664,7 +668,7 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
             if e.agreement >= 1.0 - 1e-12:
                 perfect = len(e.folds) if perfect is None else min(perfect, len(e.folds))
         found.sort(key=lambda e: (-round(e.agreement / tie), len(e.folds)))
-        if found and found[0].agreement >= agreement:
+        if found and found[0].agreement >= (agreement if hidden else confident):
             # a fold more that shows nothing more is not seen: the fewest folds explain it
             return tuple(e for e in found if e.agreement >= found[0].agreement - tie
                          and len(e.folds) == len(found[0].folds))
