@@ -336,3 +336,23 @@ def test_a_folding_that_agrees_only_fairly_well_sends_the_search_on(monkeypatch)
                         {**synthesis.explain_by_folds.__kwdefaults__, "confident": 0.98})
     fair = towel_topology(graph).fold_models
     assert fair and 0.98 <= max(m.agreement for m in fair) < 0.995
+
+
+def test_of_foldings_tied_within_the_tolerance_the_one_laid_closest_is_read(monkeypatch):
+    # sample 42 of `garment simulate dataset --kind towel-layered --seed 11`: two folds;
+    # other foldings lay their borders within the 2 px of the agreement too, a little
+    # farther off, and name the chains at G otherwise
+    from garment_perception.towel import synthesis
+
+    towel = layered_towel(np.random.default_rng([11, 42]))
+    graph, names = without_kinds(towel.graph), side_names(towel.meta())
+
+    def right():
+        row = score_topology(towel_topology(graph), towel.graph, names)
+        return row["grasp_chains_correct"] == row["grasp_chains"]
+
+    assert right()
+    monkeypatch.setattr(synthesis.explain_by_folds, "__kwdefaults__",
+                        {**synthesis.explain_by_folds.__kwdefaults__,
+                         "near": 2.0, "residual_tie": 2.0})
+    assert not right()

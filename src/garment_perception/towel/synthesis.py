@@ -78,6 +78,10 @@ class FoldExplanation:
         from the unfolded towel to there.
     agreement : float
         :func:`border_agreement` of the borders shown and the edges seen, in [0, 1].
+    residual : float
+        Pixels: the farthest a point of the borders shown or of the edges seen lies from
+        the other set, at most the agreement's tolerance (0 for borders laid exactly on
+        the edges seen).
     """
 
     rectangle: np.ndarray
@@ -86,6 +90,7 @@ class FoldExplanation:
     turned: bool
     pieces: tuple
     agreement: float
+    residual: float = 0.0
 
     def borders(self) -> list:
         """Return the visible borders: :func:`visible_borders` of :attr:`pieces`."""
@@ -363,12 +368,20 @@ def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) 
                       shapely.multilinestrings(list(seen)), tolerance, step)
 
 
-def _agreement(shown, seen_points, seen_lines, tolerance: float, step: float) -> float:
-    """:func:`border_agreement` with the seen lines' samples and geometry made once."""
+def _agreement(shown, seen_points, seen_lines, tolerance: float, step: float,
+               residual: bool = False):
+    """:func:`border_agreement` with the seen lines' samples and geometry made once.
+
+    With ``residual``, also the largest distance of a point of either set from the
+    other set, at most ``tolerance``.
+    """
     shares = (shapely.distance(shapely.points(_sample(shown, step)), seen_lines),
               shapely.distance(seen_points, shapely.multilinestrings(list(shown))))
     a, b = (float(np.mean(d <= tolerance)) for d in shares)
-    return 0.0 if min(a, b) == 0 else 2 * a * b / (a + b)
+    score = 0.0 if min(a, b) == 0 else 2 * a * b / (a + b)
+    if not residual:
+        return score
+    return score, float(min(max(d.max(initial=0.0) for d in shares), tolerance))
 
 
 # --- the search ------------------------------------------------------------------------
@@ -597,15 +610,17 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                     pieces = tuple((np.asarray(q.exterior.coords)[:-1], A)
                                    for q, A in (stack[::-1] if turned else stack))
                     shown = [b for b, _ in visible_borders(pieces, rectangle)]
-                    score = _agreement(shown, seen_points, seen_lines, tolerance,
-                                       2.0) if shown else 0.0
+                    score, residual = _agreement(
+                        shown, seen_points, seen_lines, tolerance, 2.0,
+                        residual=True) if shown else (0.0, tolerance)
                     yield FoldExplanation(rectangle, tuple(lines), fronts, turned, pieces,
-                                          score)
+                                          score, residual)
 
 
 def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *,
                      outer: tuple, agreement: float = 0.98, tie: float = 1e-3,
-                     confident: float = 0.995, **options) -> tuple:
+                     confident: float = 0.995, near: float = 1.0,
+                     residual_tie: float = 0.25, **options) -> tuple:
     """Return the foldings of the unfolded towel that best show the edges seen.
 
     Parameters
@@ -616,9 +631,14 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
         The least :func:`border_agreement` a folding must reach.
     tie : float, default 1e-3
         Foldings this close to the best agreement are as good as it.
-    confident : float, default 0.995
-        A folding from the fold lines seen at ``G`` that agrees this well ends the
-        search; below it, fold lines hidden behind a flap are tried as well.
+    confident, near : float, default 0.995 and 1
+        A folding from the fold lines seen at ``G`` that agrees this well, its
+        :attr:`~FoldExplanation.residual` at most ``near`` pixels, ends the search;
+        otherwise fold lines hidden behind a flap are tried as well.
+    residual_tie : float, default 0.25
+        Pixels: of the foldings tied by agreement, those whose residual is this close
+        to the least are kept (borders laid closer on the edges seen explain them
+        better, where the edges are known that well).
     **options
         ``max_folds``, ``tolerance`` and ``outline_iou`` of :func:`foldings`.
 
@@ -626,7 +646,8 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     -------
     tuple of FoldExplanation
         Every folding that reaches ``agreement`` and ties with the best with as few
-        folds as it has; empty if none reaches it. Several foldings can show the
+        folds as it has, and lays its borders about as close (``residual_tie``); empty
+        if none reaches it. Several foldings can show the
         same edges (a fold may hide what another shows): what they disagree on is
         not known. A folding with a fold more that shows nothing more is left out.
 
@@ -668,10 +689,15 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
             if e.agreement >= 1.0 - 1e-12:
                 perfect = len(e.folds) if perfect is None else min(perfect, len(e.folds))
         found.sort(key=lambda e: (-round(e.agreement / tie), len(e.folds)))
-        if found and found[0].agreement >= (agreement if hidden else confident):
-            # a fold more that shows nothing more is not seen: the fewest folds explain it
-            return tuple(e for e in found if e.agreement >= found[0].agreement - tie
-                         and len(e.folds) == len(found[0].folds))
+        if not found or found[0].agreement < agreement:
+            continue
+        # a fold more that shows nothing more is not seen: the fewest folds explain it;
+        # of those, the ones that lay their borders closest on the edges seen
+        best = [e for e in found if e.agreement >= found[0].agreement - tie
+                and len(e.folds) == len(found[0].folds)]
+        closest = min(e.residual for e in best)
+        if hidden or (found[0].agreement >= confident and closest <= near):
+            return tuple(e for e in best if e.residual <= closest + residual_tie)
     return ()
 
 
