@@ -333,7 +333,8 @@ def test_a_folding_that_agrees_only_fairly_well_sends_the_search_on(monkeypatch)
     graph = without_kinds(layered_towel(np.random.default_rng([0, 21])).graph)
     assert max(m.agreement for m in towel_topology(graph).fold_models) > 0.999
     monkeypatch.setattr(synthesis.explain_by_folds, "__kwdefaults__",
-                        {**synthesis.explain_by_folds.__kwdefaults__, "confident": 0.98})
+                        {**synthesis.explain_by_folds.__kwdefaults__, "confident": 0.98,
+                         "near": 2.0})
     fair = towel_topology(graph).fold_models
     assert fair and 0.98 <= max(m.agreement for m in fair) < 0.995
 
