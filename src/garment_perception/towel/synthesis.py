@@ -647,9 +647,9 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     tuple of FoldExplanation
         Every folding that reaches ``agreement`` and ties with the best with as few
         folds as it has, and lays its borders about as close (``residual_tie``); empty
-        if none reaches it. Several foldings can show the
-        same edges (a fold may hide what another shows): what they disagree on is
-        not known. A folding with a fold more that shows nothing more is left out.
+        if none reaches it. Several foldings can show the same edges (a fold may hide
+        what another shows): what they disagree on is not known. A folding with a fold
+        more that shows nothing more is left out.
 
     Notes
     -----
