@@ -365,23 +365,20 @@ def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) 
     if not len(shown) or not len(seen):
         return 0.0
     return _agreement(shown, shapely.points(_sample(seen, step)),
-                      shapely.multilinestrings(list(seen)), tolerance, step)
+                      shapely.multilinestrings(list(seen)), tolerance, step)[0]
 
 
-def _agreement(shown, seen_points, seen_lines, tolerance: float, step: float,
-               residual: bool = False):
-    """:func:`border_agreement` with the seen lines' samples and geometry made once.
+def _agreement(shown, seen_points, seen_lines, tolerance: float, step: float) -> tuple:
+    """Return :func:`border_agreement` and the residual, the seen lines sampled once.
 
-    With ``residual``, also the largest distance of a point of either set from the
-    other set, at most ``tolerance``.
+    The residual is the largest distance of a point of either set from the other set,
+    at most ``tolerance``.
     """
-    shares = (shapely.distance(shapely.points(_sample(shown, step)), seen_lines),
-              shapely.distance(seen_points, shapely.multilinestrings(list(shown))))
-    a, b = (float(np.mean(d <= tolerance)) for d in shares)
+    gaps = (shapely.distance(shapely.points(_sample(shown, step)), seen_lines),
+            shapely.distance(seen_points, shapely.multilinestrings(list(shown))))
+    a, b = (float(np.mean(d <= tolerance)) for d in gaps)
     score = 0.0 if min(a, b) == 0 else 2 * a * b / (a + b)
-    if not residual:
-        return score
-    return score, float(min(max(d.max(initial=0.0) for d in shares), tolerance))
+    return score, float(min(max(d.max(initial=0.0) for d in gaps), tolerance))
 
 
 # --- the search ------------------------------------------------------------------------
@@ -611,8 +608,8 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                                    for q, A in (stack[::-1] if turned else stack))
                     shown = [b for b, _ in visible_borders(pieces, rectangle)]
                     score, residual = _agreement(
-                        shown, seen_points, seen_lines, tolerance, 2.0,
-                        residual=True) if shown else (0.0, tolerance)
+                        shown, seen_points, seen_lines, tolerance,
+                        2.0) if shown else (0.0, tolerance)
                     yield FoldExplanation(rectangle, tuple(lines), fronts, turned, pieces,
                                           score, residual)
 
@@ -654,9 +651,10 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     Notes
     -----
     The fold lines seen at ``G`` are tried first; only when no folding of theirs
-    reaches ``confident`` is the search run again with fold lines hidden behind a flap
-    as well (:func:`foldings` with ``hidden_folds=True``, about three times as many
-    sequences per earlier fold), and its best kept.
+    reaches ``confident`` within ``near`` pixels is the search run again with fold
+    lines hidden behind a flap as well (:func:`foldings` with ``hidden_folds=True``,
+    about three times as many sequences per earlier fold), and its best kept. That
+    second search folds the first one's sequences again.
 
     Examples
     --------

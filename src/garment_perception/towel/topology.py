@@ -308,9 +308,9 @@ class TowelTopology:
         were searched for and agree well enough to be read
         (:attr:`TopologyParameters.fold_model_agreement`); each one's reading
         (:func:`fold_model_reading`) is a hypothesis the indicators choose among, and
-        the layers' halves are what most of them say. Each one's creases on the towel laid flat
-        (:meth:`~garment_perception.towel.synthesis.FoldExplanation.creases`) are in
-        :meth:`to_dict` as ``creases_px``.
+        the layers' halves are what most of them say. Each one's creases on the towel
+        laid flat (:meth:`~garment_perception.towel.synthesis.FoldExplanation.creases`)
+        are in :meth:`to_dict` as ``creases_px``.
     fold_readings : int
         How many different names the foldings give the chains at G (0 where none was
         read; more than 1: the edges alone do not tell them apart).
