@@ -177,3 +177,77 @@ def test_a_fold_read_as_the_upper_side_is_right_only_in_the_report_s_reading():
     as_upper, as_side = read_as(UPPER), read_as(SIDE_AT_GRASP)
     assert not as_upper["strict_correct"] and as_upper["edges_correct"]
     assert not as_side["strict_correct"] and not as_side["edges_correct"]
+
+
+# --- depth images of the layered towels ---------------------------------------------
+
+def _true_outline(towel):
+    import shapely
+
+    return shapely.union_all([shapely.Polygon(p["polygon_px"]) for p in towel.pieces])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_rendered_towel_shows_its_layers_gap_by_gap_and_its_outline(seed):
+    from garment_perception.sim.layered import render_layered_towel
+
+    towel = layered_towel(np.random.default_rng([8, seed]), folds=2)
+    rendering, corners = render_layered_towel(towel, gap=0.02)
+    z = rendering.depth[np.isfinite(rendering.depth)]
+    # each layer its own plane, 2 cm behind the one in front (front: f / 400 px per m)
+    steps = np.unique(np.round((z - 570.3 / 400) / 0.02, 3))
+    assert set(steps) <= set(np.arange(towel.layers, dtype=float)) and 0.0 in steps
+    # the pixels it covers are the layers' outline (pixel centres inside it)
+    area = _true_outline(towel).area
+    assert abs(rendering.mask.sum() - area) < 0.02 * area
+    assert sorted(corners) == ["corner_u0v0", "corner_u0v1", "corner_u1v0", "corner_u1v1"]
+    for c in corners.values():  # the 3D point projects onto its pixel
+        x, y, w = np.asarray([[570.3, 0, 319.5], [0, 570.3, 239.5], [0, 0, 1]]) @ c["xyz"]
+        assert np.allclose([x / w, y / w], c["pixel"], atol=1e-6)
+    held = corners["corner_u{:d}v{:d}".format(*map(int, towel.held))]
+    assert np.allclose(held["pixel"], towel.graph.grasp_pixel, atol=1e-6)
+
+
+def test_a_corner_under_a_flap_is_not_visible():
+    from garment_perception.sim.layered import render_layered_towel
+
+    hidden = 0
+    for seed in range(20):
+        towel = layered_towel(np.random.default_rng([9, seed]), folds=2)
+        _, corners = render_layered_towel(towel)
+        ends = np.vstack([e.ends for e in towel.graph.edges])
+        for c in corners.values():
+            if c["visible"]:  # a corner seen is where visible edges end
+                assert np.hypot(*(ends - c["pixel"]).T).min() < 1.0
+            hidden += not c["visible"]
+    assert hidden > 0  # and some corner was folded under a flap
+
+
+def test_layered_towels_with_depth_are_the_same_towels_and_score_from_depth(tmp_path):
+    write_layered_towels(tmp_path / "graphs", 3, seed=4)
+    write_layered_towels(tmp_path / "depth", 3, seed=4, layer_gap=0.03)
+    for k in range(3):
+        a, b = (tmp_path / f / f"{k:04d}" for f in ("graphs", "depth"))
+        assert (a / "edge_graph.json").read_text() == (b / "edge_graph.json").read_text()
+        assert (b / "depth_mm.png").is_file() and (b / "depth_noisy_mm.png").is_file()
+        meta = json.loads((b / "meta.json").read_text())
+        assert meta["params"]["layer_gap"] == 0.03 and "landmarks" in meta
+    for noisy in (False, True):
+        r = run_towel_benchmark(tmp_path / "depth", noisy=noisy)
+        assert r["n"] == 3 and not r["failures"]
+        assert r["grasp_success_rate"] is not None and "configuration_correct" in r
+    with pytest.raises(ValueError, match="layer_gap"):
+        write_layered_towels(tmp_path / "bad", 1, layer_gap=0.0)
+    from garment_perception.sim.layered import render_layered_towel
+
+    with pytest.raises(ValueError, match="gap"):
+        render_layered_towel(layered_towel(np.random.default_rng(0)), gap=-1.0)
+
+
+def test_the_cli_renders_layered_towels_with_a_layer_gap(tmp_path):
+    r = CliRunner().invoke(app, ["simulate", "dataset", "--kind", "towel-layered", "--n",
+                                 "2", "--seed", "2", "--layer-gap", "0.02", "--out",
+                                 str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert "layers 2 cm apart" in " ".join(r.output.split())
+    assert (tmp_path / "0001" / "depth_mm.png").is_file()

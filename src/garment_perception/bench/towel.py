@@ -586,9 +586,10 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
             ratios.append(analysis.seconds["total"] / job.baseline)
         row = score_towel(analysis, job.truth, job.meta, job.exact, tolerance=tolerance) \
             if job.exact is not None else \
-            {**score_topology(analysis.topology, job.truth, side_names(job.meta),
-                              tolerance=tolerance),
-             "arrangement_correct": score_arrangement(analysis.topology, job.meta)}
+            score_topology(analysis.topology, job.truth, side_names(job.meta),
+                           tolerance=tolerance)
+        if job.exact is None or "pieces" in job.meta:  # the layered towels
+            row["arrangement_correct"] = score_arrangement(analysis.topology, job.meta)
         folds = job.meta.get("params", {}).get("folds")  # known for the layered sets
         rows.append({"sample": job.name, **({} if folds is None else {"folds": folds}),
                      **row})

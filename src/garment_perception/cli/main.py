@@ -339,8 +339,8 @@ def simulate_folded_command(
 @_one_line_errors
 def simulate_dataset_command(
     kind: str = typer.Option(..., help="towel | lowest-point | folded | towel-layered "
-                             "(towels hanging as flat folded layers: edge graphs only, "
-                             "no physics)."),
+                             "(towels hanging as flat folded layers: edge graphs, and "
+                             "depth images with --layer-gap; no physics)."),
     n: int = typer.Option(..., help="Number of samples."),
     out: Path = typer.Option(..., help="Dataset folder (manifest.csv goes here)."),
     seed: int = typer.Option(0, help="Dataset seed; the same seed writes the same data."),
@@ -349,6 +349,9 @@ def simulate_dataset_command(
     garment: str = typer.Option(None, help="lowest-point / folded: a garment type, or "
                                 "'each' to cycle through the types (default: drawn)."),
     variant: str = typer.Option(None, help="towel: corner | regrasp (default: drawn)."),
+    layer_gap: float = typer.Option(None, help="towel-layered: also render depth images, "
+                                    "each layer this many metres behind the one in front "
+                                    "(default: edge graphs only)."),
 ):
     """Simulate N samples with a progress bar; write manifest.csv and summary.json."""
     from garment_perception.bench._parallel import default_jobs
@@ -357,10 +360,12 @@ def simulate_dataset_command(
     if kind == "towel-layered":
         from garment_perception.sim.layered import write_layered_towels
 
-        rows = write_layered_towels(out, n, seed=seed)
+        rows = write_layered_towels(out, n, seed=seed, layer_gap=layer_gap)
         folds = [r["params"]["folds"] for r in rows]
         counts = ", ".join(f"{folds.count(k)} with {k} folds" for k in sorted(set(folds)))
-        console.print(f"wrote {len(rows)} layered towels to {out} (edge graphs; {counts})",
+        what = "edge graphs" if layer_gap is None else \
+            f"edge graphs and depth, layers {100 * layer_gap:g} cm apart"
+        console.print(f"wrote {len(rows)} layered towels to {out} ({what}; {counts})",
                       highlight=False)
         return
     options = {k: v for k, v in (("garment", garment), ("variant", variant)) if v}

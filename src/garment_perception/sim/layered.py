@@ -23,6 +23,14 @@ front: a hem where the border is the towel's own side (``"u0"``, ``"u1"``, ``"v0
 ``"v1"``, as in :mod:`garment_perception.sim.edge_graph`), a fold where it is a fold
 line. Noded where they meet, they make the ground-truth edge graph, in the simulator's
 JSON format.
+
+A depth image can be rendered too (:func:`render_layered_towel`): each layer a plane
+facing the camera, a fixed gap behind the layer in front of it. That gap is this
+model's one free physical parameter: a real towel's layers hang touching, and it is the
+bulge of the cloth at a fold and the air between loose layers that part them in depth.
+The front end sees a border only where the depth jumps by
+:attr:`~garment_perception.towel.edges.EdgeParameters.jump` or more, so the benchmark
+is read against the gap it was rendered with.
 """
 
 from __future__ import annotations
@@ -35,9 +43,11 @@ import numpy as np
 import shapely
 from shapely import affinity
 
+from garment_perception.sim.camera import XTION_K, structured_light_noise
+from garment_perception.sim.render import Rendering, depth_to_millimetres, render
 from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
 
-__all__ = ["LayeredTowel", "layered_towel", "write_layered_towels"]
+__all__ = ["LayeredTowel", "layered_towel", "render_layered_towel", "write_layered_towels"]
 
 _EPS = 1e-6  # metres: points this close are one point
 _PX_PER_M = 400.0  # a towel about 1.4 m from a VGA depth camera (f = 570 px)
@@ -157,13 +167,114 @@ def layered_towel(rng: np.random.Generator, *, folds: int | None = None,
     raise RuntimeError(f"no layered towel hung from its corner in {max_tries} draws")
 
 
-def write_layered_towels(folder, n: int, *, seed: int = 0) -> list:
+def render_layered_towel(towel: LayeredTowel, *, gap: float = 0.02, K=XTION_K,
+                         width: int = 640, height: int = 480) -> tuple[Rendering, dict]:
+    """Render a layered towel's depth image and find its corners in it.
+
+    The front layer lies at the depth where the graph's scale holds (``K[0, 0] / 400``
+    px per metre, about 1.43 m for an Xtion), each layer behind it ``gap`` further
+    back, each a plane facing the camera whose image is the layer's polygon (so its
+    borders fall on the graph's edges to the pixel). Nothing else is in view: pixels
+    off the towel have no return.
+
+    Parameters
+    ----------
+    towel : LayeredTowel
+        With its ``pieces`` (as :func:`layered_towel` draws it).
+    gap : float, default 0.02
+        Metres between one layer and the next (see the module's notes).
+    K : array_like of shape (3, 3), default XTION_K
+        Camera intrinsics.
+    width, height : int
+        Image size in pixels.
+
+    Returns
+    -------
+    rendering : Rendering
+        Depth (metres, NaN off the towel) and per-pixel ground truth.
+    landmarks : dict of str to dict
+        ``corner_u0v0`` ... ``corner_u1v1``, each ``{"uv", "xyz", "pixel", "in_image",
+        "visible"}`` in the simulator's ``meta.json`` form (camera frame = world frame):
+        a corner is visible when a pixel within two of it shows its own layer.
+
+    Raises
+    ------
+    ValueError
+        If ``gap`` is not positive or the towel has no pieces.
+
+    Notes
+    -----
+    Each convex layer is cut into a triangle fan and ray cast with
+    :func:`~garment_perception.sim.render.render`: O(L + P) for L layer corners and P
+    covered pixels.
+
+    Examples
+    --------
+    >>> towel = layered_towel(np.random.default_rng(0), folds=1)
+    >>> rendering, corners = render_layered_towel(towel, gap=0.02)
+    >>> bool(np.isfinite(rendering.depth).any()), len(corners)
+    (True, 4)
+    """
+    if not gap > 0:
+        raise ValueError(f"gap must be positive metres, got {gap!r}")
+    if not towel.pieces:
+        raise ValueError("the towel has no pieces to render")
+    k = np.asarray(K, dtype=np.float64)
+    fx, fy, cx, cy = k[0, 0], k[1, 1], k[0, 2], k[1, 2]
+    z0 = fx / _PX_PER_M
+    vertices, triangles, layer_of = [], [], []
+    for i, piece in enumerate(towel.pieces):
+        px = np.asarray(piece["polygon_px"], dtype=np.float64)
+        z = z0 + i * gap
+        base = sum(len(v) for v in vertices)
+        vertices.append(np.column_stack([(px[:, 0] - cx) * z / fx, (px[:, 1] - cy) * z / fy,
+                                         np.full(len(px), z)]))
+        fan = [(base, base + j, base + j + 1) for j in range(1, len(px) - 1)]
+        triangles += fan
+        layer_of += [i] * len(fan)
+    rendering = render(np.vstack(vertices), np.array(triangles), k, width=width,
+                       height=height)
+    shown = np.where(rendering.triangle >= 0,
+                     np.asarray(layer_of)[np.maximum(rendering.triangle, 0)], -1)
+    landmarks = {}
+    for u in (0.0, 1.0):
+        for v in (0.0, 1.0):
+            landmarks[f"corner_u{int(u)}v{int(v)}"] = _corner(
+                towel, np.array([u * towel.width, v * towel.height]), shown, k, z0, gap) \
+                | {"uv": [u, v]}
+    return rendering, landmarks
+
+
+def _corner(towel, flat, shown, K, z0: float, gap: float) -> dict:
+    """Return a towel corner's pixel, camera point and visibility (front-most layer's)."""
+    i = next((k for k, piece in enumerate(towel.pieces)
+              if np.min(np.hypot(*(np.asarray(piece["flat_m"]) - flat).T)) < 1e-6), None)
+    if i is None:  # cannot happen: the layers tile the towel
+        raise ValueError(f"no layer holds the corner at {flat.tolist()} m")
+    piece = towel.pieces[i]
+    x, y = np.asarray(piece["to_px"]) @ np.append(flat, 1.0)
+    z = z0 + i * gap
+    h, w = shown.shape
+    xi, yi = int(round(x)), int(round(y))
+    inside = 0 <= xi < w and 0 <= yi < h
+    near = shown[max(yi - 2, 0):yi + 3, max(xi - 2, 0):xi + 3]
+    return {"xyz": [(x - K[0, 2]) * z / K[0, 0], (y - K[1, 2]) * z / K[1, 1], z],
+            "pixel": [float(x), float(y)], "in_image": inside,
+            "visible": bool(inside and (near == i).any())}
+
+
+def write_layered_towels(folder, n: int, *, seed: int = 0,
+                         layer_gap: float | None = None) -> list:
     """Write ``n`` layered towels, ``0000/`` ... , each ``edge_graph.json`` and ``meta.json``.
 
     Sample ``i`` is drawn from ``numpy.random.default_rng([seed, i])``, so a sample does
     not depend on how many are written. The folders read as a towel dataset:
-    ``garment bench towel --data FOLDER --from-graph`` scores them (no depth image,
-    so no 3D grasp scores).
+    ``garment bench towel --data FOLDER --from-graph`` scores them. With ``layer_gap``,
+    each sample also gets ``depth_mm.png``, ``depth_noisy_mm.png`` (through
+    :func:`~garment_perception.sim.camera.structured_light_noise`, seeded
+    ``[seed, i, 1]``) and ``mask.png`` (:func:`render_layered_towel`), and ``meta.json``
+    the camera and the corners, so the whole chain can be scored from depth; the towels
+    are the same as without it.
 
     Returns
     -------
@@ -173,10 +284,12 @@ def write_layered_towels(folder, n: int, *, seed: int = 0) -> list:
     Raises
     ------
     ValueError
-        If ``n`` is negative.
+        If ``n`` is negative or ``layer_gap`` is not positive.
     """
     if n < 0:
         raise ValueError(f"n must be 0 or more, got {n}")
+    if layer_gap is not None and not layer_gap > 0:
+        raise ValueError(f"layer_gap must be positive metres, got {layer_gap!r}")
     out = Path(folder)
     rows = []
     for i in range(n):
@@ -186,12 +299,32 @@ def write_layered_towels(folder, n: int, *, seed: int = 0) -> list:
         (sample / "edge_graph.json").write_text(json.dumps(towel.graph.to_dict()),
                                                 encoding="utf-8")
         meta = {**towel.meta(), "seed": [seed, i]}
+        if layer_gap is not None:
+            meta = _write_depth(towel, sample, meta, layer_gap,
+                                np.random.default_rng([seed, i, 1]))
         (sample / "meta.json").write_text(json.dumps(meta, indent=1), encoding="utf-8")
         rows.append(meta)
     return rows
 
 
 # --- helpers -----------------------------------------------------------------------
+
+def _write_depth(towel: LayeredTowel, sample: Path, meta: dict, gap: float,
+                 rng: np.random.Generator) -> dict:
+    """Write a towel's depth images and mask; return its meta with camera and corners."""
+    import cv2
+
+    rendering, landmarks = render_layered_towel(towel, gap=gap)
+    h, w = rendering.depth.shape
+    noisy = structured_light_noise(rendering.depth, XTION_K, rng=rng)
+    cv2.imwrite(str(sample / "depth_mm.png"), depth_to_millimetres(rendering.depth))
+    cv2.imwrite(str(sample / "depth_noisy_mm.png"), depth_to_millimetres(noisy))
+    cv2.imwrite(str(sample / "mask.png"), rendering.mask.astype(np.uint8) * 255)
+    camera = {"K": XTION_K.tolist(), "camera_from_world": np.eye(4).tolist(),
+              "width": w, "height": h}
+    return {**meta, "params": {**meta["params"], "layer_gap": gap}, "camera": camera,
+            "landmarks": landmarks}
+
 
 def _hang(layers: list, grasp: np.ndarray) -> list:
     """Turn the stack about the grasp point until its centre of mass is below it."""
