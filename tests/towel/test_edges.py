@@ -106,7 +106,9 @@ def test_a_curved_piece_is_followed_within_the_tolerance_and_a_chord_is_not():
     rng = np.random.default_rng(0)
     pixels = rng.permutation(arc)  # the order of the pixels does not matter
     line = piece_polyline(pixels, epsilon=2.0)
-    assert sorted(map(tuple, line[[0, -1]])) == sorted(map(tuple, arc[[0, -1]]))
+    ends = line[[0, -1]] if line[0, 0] < line[-1, 0] else line[[-1, 0]]
+    # the ends on the line fitted next to them: off the arc's end pixels by its bend
+    assert np.hypot(*(ends - arc[[0, -1]]).T).max() < 1.5
     assert _distance_to_polyline(arc, line).max() <= 2.5
     chord = piece_polyline(pixels, epsilon=np.inf)
     assert len(chord) == 2 and _distance_to_polyline(arc, chord).max() > 10
@@ -152,3 +154,41 @@ def test_edge_rise_tells_a_fold_from_a_hem_on_a_tilted_sheet():
     assert abs(edge_rise(fold, edge) - 0.006) < 1e-6
     assert np.isnan(edge_rise(np.zeros((50, 100)), edge))  # no depth
     assert np.isnan(edge_rise(sheet, edge[:1]))  # no length
+
+
+# --- the geometry of the edges, on layered towels rendered to depth ----------------
+
+def _distance_to_edges(points, graph):
+    return np.min([_distance_to_polyline(points, e.polyline) for e in graph.edges], axis=0)
+
+
+def _layered_detection(seed, folds):
+    from garment_perception.sim.layered import layered_towel, render_layered_towel
+    from garment_perception.towel.edges import detect_towel_edges
+
+    towel = layered_towel(np.random.default_rng(seed), folds=folds)
+    rendering, _ = render_layered_towel(towel, gap=0.02)
+    return towel, detect_towel_edges(rendering.depth, grasp_pixel=towel.graph.grasp_pixel)
+
+
+def test_the_corners_of_a_flat_towel_are_found_where_its_sides_cross():
+    # the thinned outline rounds each corner: the sides' lines, not their end pixels
+    # (chords between the end pixels put the lowest corner about 3 px inside)
+    for seed in range(3):
+        towel, det = _layered_detection([12, seed], 0)
+        found = np.array([j.xy for j in det.graph.junctions])
+        far = [j.xy for j in towel.graph.junctions  # the corners away from the grasp point
+               if np.hypot(*(j.xy - towel.graph.grasp_pixel)) > 30]
+        assert len(far) == 3
+        for xy in far:
+            assert np.hypot(*(found - xy).T).min() < 2.0
+        for e in det.graph.edges:  # and each side lies on its true side all along
+            assert _distance_to_edges(e.polyline, towel.graph).max() < 1.5
+
+
+def test_two_folds_of_one_direction_leaving_g_are_two_edges_not_one_between():
+    # dev towel [0, 33]: two folds leave G 25 degrees apart, both within the vertical
+    # category, and meet there: one connected piece of edge pixels shaped like a V
+    towel, det = _layered_detection([0, 33], None)
+    for e in det.graph.edges:
+        assert _distance_to_edges(e.polyline, towel.graph).max() < 3.0, e.polyline

@@ -77,7 +77,11 @@ def test_pieces_join_into_edges_and_junctions():
     degrees = sorted(j.degree for j in g.junctions)
     assert degrees == [1, 1, 1, 2, 3]
     top = min(g.junctions, key=lambda j: j.xy[1] if j.degree == 2 else np.inf)
-    assert np.allclose(top.xy, [1, 1], atol=1.5)
+    # where the hem's line (x = 0) and the fold's line through (2, 2) cross
+    assert np.allclose(top.xy, [0, 2 + 42 * 2 / 38])
+    for e in top.edges:  # and both edges end there
+        assert np.allclose(min(g.edge(e).ends, key=lambda p: np.hypot(*(p - top.xy))),
+                           top.xy)
 
 
 def test_bent_hems_are_split_where_their_direction_changes():

@@ -30,7 +30,7 @@ from garment_perception.towel.graph import (
 )
 from garment_perception.towel.junctions import link_edges
 
-__all__ = ["EdgeParameters", "EdgeDetection", "hough_segments", "piece_polyline",
+__all__ = ["EdgeParameters", "EdgeDetection", "hough_segments", "piece_polyline", "split_at_turns",
            "depth_edge_pixels", "segment_towel", "detect_towel_edges", "edge_rise"]
 
 CATEGORIES = (VERTICAL, RIGHT, LEFT, HORIZONTAL)
@@ -189,7 +189,133 @@ def piece_polyline(pixels, *, epsilon: float = 2.0, step: float = 4.0,
                 and np.hypot(*(line[at[end]] - line[at[end + inward]])) < end_run \
                 and _straying(line, at[end], at[end + 2 * inward]) <= 2 * epsilon:
             del at[end + inward]
-    return line[at]
+    out = line[at]
+    # the end pixels are where the outline rounds a corner: a chord from them lies that
+    # offset off the edge all along, so each end is put on the line fitted to the bins
+    # next to it (its own stretch, up to end_run along it, the end bin left out)
+    run = np.r_[0.0, np.cumsum(np.hypot(*np.diff(line, axis=0).T))]
+    last = len(line) - 1
+    head = line[1:min(at[1] + 1, last, int(np.searchsorted(run, end_run)) + 1)]
+    tail = line[max(at[-2], 1, int(np.searchsorted(run, run[-1] - end_run))):last]
+    for end, stretch in ((0, head), (-1, tail)):
+        if len(stretch) >= 3:
+            out[end] = _onto_fitted_line(out[end], stretch)
+    return out
+
+
+def _onto_fitted_line(point: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Project a point onto the total-least-squares line through ``points``. O(n)."""
+    centre = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
+    return centre + ((point - centre) @ vt[0]) * vt[0]
+
+
+def split_at_turns(pixels, *, epsilon: float = 2.0, step: float = 4.0,
+                   spread: float = 4.0, turn: float = 60.0) -> list:
+    """Cut a piece of edge pixels of one category where it turns sharply.
+
+    Two edges of one direction category that leave one junction (the folds of a narrow
+    flap at G) make one connected piece shaped like a V, which
+    :func:`piece_polyline` would trace as a line running between them. A piece is
+    such a V when, in some bin of ``step`` pixels along its main direction, its pixels
+    lie more than ``spread`` apart across it. It is then ordered along the curve (by
+    distance through its own pixels from one end), traced by Douglas-Peucker, and cut
+    at the vertex that turns most if that turn exceeds ``turn`` degrees; each part is
+    cut again the same way.
+
+    Parameters
+    ----------
+    pixels : array_like of shape (N, 2)
+        ``(x, y)`` of an 8-connected piece.
+    epsilon, step, spread : float
+        Pixels.
+    turn : float
+        Degrees.
+
+    Returns
+    -------
+    list of ndarray of shape (n, 2)
+        The parts (the pixels at a cut are dropped); ``[pixels]`` when there is no cut.
+
+    Notes
+    -----
+    O(N) for the spread test; a V costs two breadth-first searches over its pixels
+    (:func:`scipy.sparse.csgraph.shortest_path`) and a sort, O(N log N).
+
+    Examples
+    --------
+    A V: two strokes leaving (30, 0) downwards, 20 degrees apart:
+
+    >>> t = np.arange(0, 80)
+    >>> left = np.c_[30 - np.round(t * np.tan(np.radians(10))), t]
+    >>> right = np.c_[30 + np.round(t * np.tan(np.radians(10))), t]
+    >>> parts = split_at_turns(np.unique(np.vstack([left, right]), axis=0))
+    >>> len(parts), sorted(int(p[:, 0].min() < 30) for p in parts)
+    (2, [0, 1])
+    """
+    part = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+    if len(part) < 3:
+        return [part]
+    centre = part.mean(axis=0)
+    _, _, vt = np.linalg.svd(part - centre, full_matrices=False)
+    t, across = (part - centre) @ vt[0], (part - centre) @ vt[1]
+    bins = np.floor((t - t.min()) / step).astype(np.int64)
+    high, low = np.full(bins.max() + 1, -np.inf), np.full(bins.max() + 1, np.inf)
+    np.maximum.at(high, bins, across)
+    np.minimum.at(low, bins, across)
+    if (high - low).max() <= spread:
+        return [part]
+    along = _along_curve(part)
+    order = np.argsort(along, kind="stable")
+    d = along[order]
+    k = np.floor(d / step).astype(np.int64)
+    counts = np.bincount(k)
+    keep = counts > 0
+    means = np.stack([np.bincount(k, part[order, c])[keep] / counts[keep] for c in (0, 1)],
+                     axis=1)
+    if len(means) < 3:
+        return [part]
+    at = cv2.approxPolyDP(means.astype(np.float32).reshape(-1, 1, 2), float(epsilon),
+                          False).reshape(-1, 2).astype(np.float64)
+    if len(at) < 3:
+        return [part]
+    u, v = at[1:-1] - at[:-2], at[2:] - at[1:-1]
+    cos = np.einsum("ij,ij->i", u, v) / np.maximum(np.hypot(*u.T) * np.hypot(*v.T), 1e-12)
+    i = int(np.argmin(cos))
+    if cos[i] > np.cos(np.radians(turn)):
+        return [part]
+    cut = float(np.flatnonzero(keep)[int(np.argmin(np.hypot(*(means - at[i + 1]).T)))]
+                * step + step / 2)
+    head, tail = part[along < cut - step / 2], part[along > cut + step / 2]
+    return [q for piece in (head, tail) if len(piece)
+            for q in split_at_turns(piece, epsilon=epsilon, step=step, spread=spread,
+                                    turn=turn)]
+
+
+def _along_curve(part: np.ndarray) -> np.ndarray:
+    """Each pixel's distance through the piece from its far end (8-neighbour steps).
+
+    The far end is the pixel farthest from an arbitrary one (a double sweep). O(N).
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import shortest_path
+
+    xy = part.astype(np.int64)
+    lo = xy.min(axis=0) - 1
+    shape = tuple(xy.max(axis=0) - lo + 2)
+    index = np.full(shape, -1, np.int64)
+    index[xy[:, 0] - lo[0], xy[:, 1] - lo[1]] = np.arange(len(xy))
+    rows, cols = [], []
+    for dx, dy in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        other = index[xy[:, 0] - lo[0] + dx, xy[:, 1] - lo[1] + dy]
+        rows.append(np.flatnonzero(other >= 0))
+        cols.append(other[other >= 0])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(len(xy), len(xy))).tocsr()
+    first = shortest_path(graph, directed=False, unweighted=True, indices=0)
+    far = int(np.argmax(np.where(np.isfinite(first), first, -1)))
+    d = shortest_path(graph, directed=False, unweighted=True, indices=far)
+    return np.where(np.isfinite(d), d, d[np.isfinite(d)].max() + 1.0)
 
 
 def _straying(line: np.ndarray, i: int, j: int) -> float:
@@ -331,17 +457,23 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
     t3 = time.perf_counter()
     pieces = []
     for c in range(len(CATEGORIES)):
-        _, labels = cv2.connectedComponents((categories == c).astype(np.uint8),
-                                            connectivity=8)
+        mine = categories == c
+        # two edges of one category leaving a junction (the sides of a narrow layer
+        # at G) are one connected piece: cut it where it branches, or its polyline
+        # would run down between them
+        mine &= ~cv2.dilate(_branch_points(mine).astype(np.uint8),
+                            np.ones((3, 3), np.uint8)).astype(bool)
+        _, labels = cv2.connectedComponents(mine.astype(np.uint8), connectivity=8)
         cy, cx = ys[cat == c], xs[cat == c]
         lab = labels[cy, cx]
+        cy, cx, lab = cy[lab > 0], cx[lab > 0], lab[lab > 0]
         order = np.argsort(lab, kind="stable")
         _, starts = np.unique(lab[order], return_index=True)
         # frame coordinates before the arithmetic: the same ends as over the whole frame
-        for part in np.split(np.stack([cx, cy], axis=1)[order] + offset, starts[1:]):
-            if len(part) < p.min_piece:
-                continue
-            pieces.append(piece_polyline(part, epsilon=p.epsilon))
+        for piece in np.split(np.stack([cx, cy], axis=1)[order] + offset, starts[1:]):
+            for part in split_at_turns(piece, epsilon=p.epsilon):
+                if len(part) >= p.min_piece:
+                    pieces.append(piece_polyline(part, epsilon=p.epsilon))
     graph = link_edges(pieces, join_distance=p.join_distance, tolerance=p.tolerance,
                        grasp_pixel=grasp_pixel)
     t4 = time.perf_counter()
@@ -351,6 +483,22 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
                          {"segmentation": t1 - t0, "edge_pixels": t2 - t1,
                           "hough": t3 - t2, "pieces_and_junctions": t4 - t3,
                           "total": t4 - t0})
+
+
+def _branch_points(skeleton: np.ndarray) -> np.ndarray:
+    """Pixels of a one-pixel-wide skeleton where three or more branches meet.
+
+    A pixel's crossing number is the number of background-to-skeleton steps in a walk
+    round its eight neighbours: 1 at an end, 2 along a line, 3 or more where it
+    branches (corners of a staircase, which have three neighbours, count 2). O(HW).
+    """
+    on = np.pad(np.asarray(skeleton, dtype=bool), 1)
+    h, w = skeleton.shape
+    ring = [on[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] for dy, dx in
+            ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1))]
+    steps = sum((~a & b).astype(np.uint8) for a, b in zip(ring, ring[1:] + ring[:1],
+                                                           strict=True))
+    return on[1:-1, 1:-1] & (steps >= 3)
 
 
 def edge_rise(depth_m: np.ndarray, polyline: np.ndarray, *, step: float = 3.0,

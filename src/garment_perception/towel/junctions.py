@@ -130,16 +130,56 @@ def _graph_from_polylines(polylines, join_distance: float, grasp_pixel=None) -> 
                 label[label == old] = new
     ids = {v: i for i, v in enumerate(dict.fromkeys(label.tolist()))}
     junction_of = [ids[v] for v in label.tolist()]
-    edges = []
-    for k, p in enumerate(polylines):
-        edges.append(TowelEdge(k, p, (junction_of[2 * k], junction_of[2 * k + 1])))
+    polylines = [np.array(p, dtype=np.float64) for p in polylines]
     junctions = []
     for jid in range(len(ids)):
         members = [m for m, j in enumerate(junction_of) if j == jid]
-        junctions.append(Junction(jid, ends[members].mean(axis=0),
-                                  tuple(m // 2 for m in members)))
+        xy = ends[members].mean(axis=0)
+        rays = [_end_ray(polylines[m // 2], m % 2) for m in members]
+        apart = np.hypot(*(ends[members] - xy).T).max() > 1e-6  # ends that meet stay
+        meet = _meeting_point(rays) if apart and \
+            len({m // 2 for m in members}) == len(members) > 1 else None
+        if meet is not None and np.hypot(*(meet - xy)) <= join_distance:
+            xy = meet
+            # the edges end where they meet (each end segment keeping its direction and
+            # a pixel of length), so that they close round the faces they bound
+            for m, (end, u) in zip(members, rays, strict=True):
+                if (xy - end + u) @ u >= np.hypot(*u):
+                    polylines[m // 2][-(m % 2)] = xy
+        junctions.append(Junction(jid, xy, tuple(m // 2 for m in members)))
+    edges = [TowelEdge(k, p, (junction_of[2 * k], junction_of[2 * k + 1]))
+             for k, p in enumerate(polylines)]
     grasp = None if grasp_pixel is None else np.asarray(grasp_pixel, dtype=np.float64)
     return EdgeGraph(tuple(edges), tuple(junctions), grasp)
+
+
+def _end_ray(polyline: np.ndarray, tail: int) -> tuple:
+    """Return a polyline's end point and the direction of its end segment, pointing out."""
+    a, b = (polyline[-1], polyline[-2]) if tail else (polyline[0], polyline[1])
+    return a, a - b
+
+
+def _meeting_point(rays: list, *, min_angle: float = 30.0, off: float = 1.5):
+    """Return the point where the lines of the end segments meeting at a junction cross.
+
+    The thinned outline rounds a corner, so the pieces' ends stop short of it and their
+    mean lies inside it; the lines of their end segments still cross at it. The point
+    nearest them all (least squares); None when the lines run within ``min_angle`` of
+    one direction (they fix no point) or it lies more than ``off`` pixels from one of
+    them (they do not meet in one point). O(k) for k segments.
+    """
+    normals = np.array([[-u[1], u[0]] for _, u in rays], dtype=np.float64)
+    length = np.hypot(*normals.T)
+    if np.any(length == 0):
+        return None
+    normals /= length[:, None]
+    at = np.einsum("ij,ij->i", normals, [a for a, _ in rays])
+    A = normals.T @ normals
+    # two lines at angle t: eigenvalues 1 -+ cos t
+    if np.linalg.eigvalsh(A)[0] < 1.0 - np.cos(np.radians(min_angle)):
+        return None
+    point = np.linalg.solve(A, normals.T @ at)
+    return point if np.abs(normals @ point - at).max() <= off else None
 
 
 def split_by_direction(graph: EdgeGraph, *, tolerance: float = 20.0,
