@@ -357,3 +357,58 @@ def test_of_foldings_tied_within_the_tolerance_the_one_laid_closest_is_read(monk
                         {**synthesis.explain_by_folds.__kwdefaults__,
                          "near": 2.0, "residual_tie": 2.0})
     assert not right()
+
+
+# --- what a depth image does to the edges near G -------------------------------------
+
+def _cut_back_at_g(graph, by):
+    """The graph with every edge from G stopping ``by`` pixels short of it."""
+    from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
+
+    G_ = np.asarray(graph.grasp_pixel)
+    edges = []
+    for e in graph.edges:
+        p = e.polyline.copy()
+        for k, inner in ((0, 1), (-1, -2)):
+            if np.hypot(*(p[k] - G_)) < 1e-6:
+                d = p[inner] - p[k]
+                p[k] = p[k] + by * d / np.hypot(*d)
+        edges.append(TowelEdge(e.id, p, e.junctions, e.kind, e.side))
+    xy = {}
+    for e in edges:
+        for j, end in zip(e.junctions, e.ends, strict=True):
+            xy.setdefault(j, end)
+    junctions = tuple(Junction(j.id, xy[j.id], j.edges) for j in graph.junctions)
+    return EdgeGraph(tuple(edges), junctions, G_, graph.image_size)
+
+
+def test_the_towel_s_silhouette_stands_in_for_faces_the_edges_leave_open():
+    # the edges of a depth image stop short of G, where they converge closer than the
+    # image resolves: the faces they close are open there, the mask's outline is not
+    towel = layered_towel(np.random.default_rng([10, 109]), folds=1)
+    g = _cut_back_at_g(without_kinds(towel.graph), 6.0)
+    assert not towel_topology(g).fold_models
+    outline = shapely.union_all([shapely.Polygon(p["polygon_px"]) for p in towel.pieces])
+    assert towel_topology(g, outline=outline).fold_models
+
+
+def test_a_stub_at_g_does_not_keep_the_folds_from_being_searched_for():
+    # where two edges leave G at a narrow angle a depth image shows a short piece from
+    # G that stops in a free end: it is neither edge, and the search goes on without it
+    from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge
+
+    towel = layered_towel(np.random.default_rng(1), folds=0)
+    g = without_kinds(towel.graph)
+    assert towel_topology(g).fold_models
+    G_ = np.asarray(g.grasp_pixel)
+    gid = next(j.id for j in g.junctions if np.hypot(*(j.xy - G_)) < 1e-6)
+    side = g.edge(g.junction(gid).edges[0]).polyline
+    far = side[-1] if np.hypot(*(side[0] - G_)) < 1e-6 else side[0]
+    tip = G_ + 20.0 * (far - G_) / np.hypot(*(far - G_)) + [0.0, 1.0]  # along a side
+    end = max(j.id for j in g.junctions) + 1
+    stub = TowelEdge(max(e.id for e in g.edges) + 1, np.array([G_, tip]), (gid, end))
+    junctions = tuple(Junction(j.id, j.xy, (*j.edges, stub.id) if j.id == gid else j.edges)
+                      for j in g.junctions) + (Junction(end, tip, (stub.id,)),)
+    with_stub = EdgeGraph((*g.edges, stub), junctions, G_, g.image_size)
+    t = towel_topology(with_stub)
+    assert len(t.chains_at_grasp) == 3 and t.fold_models

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
+import shapely
 
 from garment_perception.errors import BadImageError, InvalidDepthError
 from garment_perception.imaging.depth import depth_to_metres
@@ -91,6 +92,22 @@ def top_of_mask(mask: np.ndarray) -> np.ndarray:
         raise InvalidDepthError("no towel in view: the depth image has no towel pixels")
     y = rows[0]
     return np.array([np.flatnonzero(mask[y]).mean(), float(y)])
+
+
+def _silhouette(mask: np.ndarray):
+    """Return the towel's outline: its mask's largest outer boundary (a polygon, or None).
+
+    The boundary pixels' centres lie half a pixel inside the towel's edge: the polygon
+    is grown by that much. O(HW).
+    """
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL,
+                                   cv2.CHAIN_APPROX_SIMPLE)
+    if not contours:
+        return None
+    ring = max(contours, key=cv2.contourArea).reshape(-1, 2).astype(np.float64)
+    if len(ring) < 3:
+        return None
+    return shapely.Polygon(ring).buffer(0.5, join_style="mitre")
 
 
 def _border_warning(mask: np.ndarray) -> tuple:
@@ -220,7 +237,8 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
     t1 = time.perf_counter()
     detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
     t2 = time.perf_counter()
-    topology = towel_topology(detection.graph, params=params, depth_m=z)
+    topology = towel_topology(detection.graph, params=params, depth_m=z,
+                              outline=_silhouette(m))
     seconds = {k: v for k, v in detection.seconds.items() if k != "total"}
     seconds["segmentation"] = seconds.get("segmentation", 0.0) + (t1 - t0)
     warnings = _border_warning(m)

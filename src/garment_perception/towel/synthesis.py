@@ -503,7 +503,7 @@ def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
 def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
              max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97,
              at_least: float = 0.0, hidden_folds: bool = False,
-             ray_tolerance: float = np.radians(2.0)):
+             ray_tolerance: float = np.radians(2.0), outline=None):
     """Fold the unfolded towel every way the chains at G allow, and score each folding.
 
     Parameters
@@ -538,6 +538,11 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
         Radians: a sequence of fold lines is folded only when each of ``headings`` lies
         this close to a border that its folds leave at ``G`` (worked out from the
         angles alone: the sides at ``G`` turned over by the folds, and the fold lines).
+    outline : shapely.Polygon, optional
+        The towel's silhouette, where it is known (traced from a depth image's mask);
+        by default the faces the edges seen close, gaps of 2 px closed. Near ``G`` the
+        edges of a depth image often stop short of each other (they converge closer
+        than the image resolves), which leaves those faces open.
 
     Yields
     ------
@@ -557,7 +562,7 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     L = np.asarray(lowest_xy, dtype=np.float64)
     rectangle = unfolded_rectangle(G, L, side_heading)
     seen = list(seen)
-    outline = _outline(seen)
+    outline = _outline(seen) if outline is None else outline
     if outline.is_empty or outline.area <= 0:
         return
     start = [(shapely.Polygon(rectangle), np.eye(3))]
@@ -637,7 +642,8 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
         to the least are kept (borders laid closer on the edges seen explain them
         better, where the edges are known that well).
     **options
-        ``max_folds``, ``tolerance`` and ``outline_iou`` of :func:`foldings`.
+        ``max_folds``, ``tolerance``, ``outline_iou`` and ``outline`` of
+        :func:`foldings`.
 
     Returns
     -------

@@ -422,9 +422,12 @@ def fold_model_reading(explanation: FoldExplanation, polylines_g) -> dict:
     return out
 
 
-def _search_folds(g: EdgeGraph, chains_g: tuple, lines_g: list, chains_l: tuple,
-                  p: TopologyParameters) -> tuple:
-    """Return the foldings that best show the edges seen, if they agree well enough."""
+def _search_folds(g: EdgeGraph, chains_g: tuple, chains_l: tuple, p: TopologyParameters,
+                  outline=None, stubs: frozenset = frozenset()) -> tuple:
+    """Return the foldings that best show the edges seen, if they agree well enough.
+
+    ``stubs``: edges at G that are no fold line (see :func:`towel_topology`).
+    """
     G = g.junction(chains_g[0].start).xy
     L = g.junction(chains_l[0].start).xy
     heads = []
@@ -439,7 +442,7 @@ def _search_folds(g: EdgeGraph, chains_g: tuple, lines_g: list, chains_l: tuple,
                          diag @ (np.cos(h), np.sin(h))) for h in heads]
     order = np.argsort(signed)
     outer = (heads[order[0]], heads[order[-1]])
-    at_g = {e for c in chains_g for e in c.edges[:1]}
+    at_g = {e for c in chains_g for e in c.edges[:1]} | stubs
     for e in g.edges:  # a fold line through G hidden near G by a flap in front
         a, b = e.polyline[0], e.polyline[-1]
         far = a if np.hypot(*(a - G)) > np.hypot(*(b - G)) else b
@@ -453,7 +456,7 @@ def _search_folds(g: EdgeGraph, chains_g: tuple, lines_g: list, chains_l: tuple,
         return explain_by_folds([shapely.LineString(e.polyline) for e in g.edges], G, L,
                                 side.heading, heads, outer=outer,
                                 agreement=p.fold_model_agreement,
-                                max_folds=p.fold_model_folds)
+                                max_folds=p.fold_model_folds, outline=outline)
     except shapely.errors.GEOSException:  # an overlay GEOS cannot node: no folding is
         return ()  # read, and the rules and indicators decide alone
 
@@ -661,7 +664,8 @@ def rank_configurations(chains_g: tuple, chains_l: tuple, folds: frozenset,
 
 
 def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None,
-                   depth_m: np.ndarray | None = None, keep: int = 20) -> TowelTopology:
+                   depth_m: np.ndarray | None = None, outline=None,
+                   keep: int = 20) -> TowelTopology:
     """Read a hanging towel's edge graph as layers placed on the unfolded towel.
 
     Parameters
@@ -673,6 +677,11 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     depth_m : ndarray of shape (H, W), optional
         Depth in metres, in the graph's pixels: how the cloth bends next to each chain at
         G tells folds from hems (:func:`~.indicators.fold_profile_indicator`).
+    outline : shapely.Polygon, optional
+        The towel's silhouette, in the graph's pixels (from the depth image's mask):
+        what the folding search's folded towel must cover
+        (:func:`~garment_perception.towel.synthesis.foldings`). By default the faces
+        the edges close.
     keep : int, default 20
         Configurations kept in the answer (best first).
 
@@ -742,8 +751,10 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
                           tolerance=np.radians(p.parallel_tolerance))
     # both sides at G folded out of view: every chain at G is a fold
     lines_g = [_chain_polyline(g, c) for c in chains_g]
-    straight = all(_runs_straight(q, p.bend, 2 * p.reach) for q in lines_g) and all(
-        _runs_straight(_chain_polyline(g, c), p.bend) for c in chains_l if c.outer)
+    straight_l = all(_runs_straight(_chain_polyline(g, c), p.bend)
+                     for c in chains_l if c.outer)
+    straight_g = [_runs_straight(q, p.bend, 2 * p.reach) for q in lines_g]
+    straight = all(straight_g) and straight_l
     hidden = hidden_sides_at_grasp(
         chains_g, chains_l, lowest.xy - G, straight=straight,
         tolerance=np.radians(p.parallel_tolerance),
@@ -758,9 +769,18 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
         [np.nan if all(g.edge(e).kind for e in c.edges) else edge_rise(depth_m, q)
          for c, q in zip(chains_g, lines_g, strict=True)])
     outer_l = [c for c in chains_l if c.outer]
-    flat = (p.fold_model and straight and len(outer_l) == 2
+    # near G, edges that leave it at a narrow angle merge in a depth image and part
+    # further down: the piece from G is a stub that stops in a free end and is neither
+    # of them. It tells nothing of the folds, and the folding search leaves it out.
+    stubs = [g.junction(c.end).degree == 1 and np.hypot(*(g.junction(c.end).xy - G))
+             < 2 * p.reach for c in chains_g]
+    kept = tuple(c for c, stub in zip(chains_g, stubs, strict=True) if not stub)
+    flat = (p.fold_model and kept and straight_l and len(outer_l) == 2
+            and all(ok for ok, stub in zip(straight_g, stubs, strict=True) if not stub)
             and _square_at_lowest(*outer_l, np.radians(p.parallel_tolerance)))
-    models = _search_folds(g, chains_g, lines_g, chains_l, p) if flat else ()
+    models = _search_folds(g, kept, chains_l, p, outline, frozenset(
+        e for c, stub in zip(chains_g, stubs, strict=True) if stub for e in c.edges)) \
+        if flat else ()
     polygons = [layer.polygon(g) for layer in layers]
     reading, model_halves = _agreed(models, lines_g, polygons)
     if reading is not None:  # a folding that shows every edge outranks the rules
