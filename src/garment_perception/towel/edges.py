@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import shortest_path
 
 from garment_perception.imaging.depth import depth_band_mask, depth_to_metres, object_depth_range
 from garment_perception.imaging.masks import bounding_slices
@@ -297,9 +299,6 @@ def _along_curve(part: np.ndarray) -> np.ndarray:
 
     The far end is the pixel farthest from an arbitrary one (a double sweep). O(N).
     """
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import shortest_path
-
     xy = part.astype(np.int64)
     lo = xy.min(axis=0) - 1
     shape = tuple(xy.max(axis=0) - lo + 2)
@@ -458,13 +457,18 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
     pieces = []
     for c in range(len(CATEGORIES)):
         mine = categories == c
-        # two edges of one category leaving a junction (the sides of a narrow layer
-        # at G) are one connected piece: cut it where it branches, or its polyline
-        # would run down between them
-        mine &= ~cv2.dilate(_branch_points(mine).astype(np.uint8),
-                            np.ones((3, 3), np.uint8)).astype(bool)
-        _, labels = cv2.connectedComponents(mine.astype(np.uint8), connectivity=8)
         cy, cx = ys[cat == c], xs[cat == c]
+        # edges of one category that cross or branch (three pieces of a Y) are one
+        # connected piece: cut it where it branches, or its polyline would run
+        # between them
+        fork = _branch_points(mine, cy, cx)
+        if fork.any():
+            h, w = mine.shape
+            for dy in (-1, 0, 1):
+                for dx in (-1, 0, 1):
+                    mine[np.clip(cy[fork] + dy, 0, h - 1), np.clip(cx[fork] + dx, 0, w - 1)] \
+                        = False
+        _, labels = cv2.connectedComponents(mine.astype(np.uint8), connectivity=8)
         lab = labels[cy, cx]
         cy, cx, lab = cy[lab > 0], cx[lab > 0], lab[lab > 0]
         order = np.argsort(lab, kind="stable")
@@ -485,20 +489,25 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
                           "total": t4 - t0})
 
 
-def _branch_points(skeleton: np.ndarray) -> np.ndarray:
-    """Pixels of a one-pixel-wide skeleton where three or more branches meet.
+def _branch_points(skeleton: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
+    """Tell which of the given skeleton pixels are where three or more branches meet.
 
     A pixel's crossing number is the number of background-to-skeleton steps in a walk
     round its eight neighbours: 1 at an end, 2 along a line, 3 or more where it
-    branches (corners of a staircase, which have three neighbours, count 2). O(HW).
+    branches (corners of a staircase, which have three neighbours, count 2). The eight
+    neighbours are read as one byte and looked up. O(n) for the n pixels asked about.
     """
     on = np.pad(np.asarray(skeleton, dtype=bool), 1)
-    h, w = skeleton.shape
-    ring = [on[1 + dy:1 + dy + h, 1 + dx:1 + dx + w] for dy, dx in
-            ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1))]
-    steps = sum((~a & b).astype(np.uint8) for a, b in zip(ring, ring[1:] + ring[:1],
-                                                           strict=True))
-    return on[1:-1, 1:-1] & (steps >= 3)
+    code = np.zeros(len(ys), np.uint8)
+    for k, (dy, dx) in enumerate(((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1),
+                                  (0, -1), (-1, -1))):
+        code |= on[ys + 1 + dy, xs + 1 + dx].astype(np.uint8) << k
+    return _BRANCHING[code]
+
+
+# by the byte of a pixel's neighbours (N, NE, ..., NW as bits 0 to 7): does it branch?
+_BRANCHING = np.array([sum(not (c >> k) & 1 and (c >> ((k + 1) % 8)) & 1 for k in range(8))
+                       >= 3 for c in range(256)])
 
 
 def edge_rise(depth_m: np.ndarray, polyline: np.ndarray, *, step: float = 3.0,
