@@ -11,6 +11,8 @@ category changes, so that every edge of the graph has one category.
 from __future__ import annotations
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
 from garment_perception.towel.graph import EdgeGraph, Junction, TowelEdge, direction_category
 
@@ -122,18 +124,18 @@ def link_edges(pieces, *, join_distance: float = 8.0, tolerance: float = 20.0,
 def _graph_from_polylines(polylines, join_distance: float, grasp_pixel=None) -> EdgeGraph:
     """Junctions from the polylines' ends, merged (single link) within ``join_distance``."""
     ends = np.array([p[k] for p in polylines for k in (0, -1)]).reshape(-1, 2)
-    label = np.arange(len(ends))
-    for a in range(len(ends)):
-        for b in range(a + 1, len(ends)):
-            if np.hypot(*(ends[a] - ends[b])) <= join_distance:
-                old, new = label[b], label[a]
-                label[label == old] = new
+    near = np.hypot(*(ends[:, None] - ends[None]).transpose(2, 0, 1)) <= join_distance
+    _, label = connected_components(csr_matrix(near), directed=False)
+    # junctions numbered in the order their first end comes
     ids = {v: i for i, v in enumerate(dict.fromkeys(label.tolist()))}
     junction_of = [ids[v] for v in label.tolist()]
     polylines = [np.array(p, dtype=np.float64) for p in polylines]
     junctions = []
+    members_of: dict = {}
+    for m, j in enumerate(junction_of):
+        members_of.setdefault(j, []).append(m)
     for jid in range(len(ids)):
-        members = [m for m, j in enumerate(junction_of) if j == jid]
+        members = members_of[jid]
         xy = ends[members].mean(axis=0)
         rays = [_end_ray(polylines[m // 2], m % 2) for m in members]
         apart = np.hypot(*(ends[members] - xy).T).max() > 1e-6  # ends that meet stay
