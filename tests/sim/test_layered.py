@@ -251,3 +251,9 @@ def test_the_cli_renders_layered_towels_with_a_layer_gap(tmp_path):
     assert r.exit_code == 0, r.output
     assert "layers 2 cm apart" in " ".join(r.output.split())
     assert (tmp_path / "0001" / "depth_mm.png").is_file()
+    out = tmp_path / "r.json"
+    r = CliRunner().invoke(app, ["bench", "towel", "--data", str(tmp_path), "--repeat", "1",
+                                 "--fold-model-folds", "1", "--json", str(out)])
+    assert r.exit_code == 0, r.output
+    result = json.loads(out.read_text())
+    assert result["fold_model_folds"] == 1 and result["grasp_success_rate"] is not None

@@ -537,6 +537,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     """
     from garment_perception.imaging.depth import depth_to_metres
     from garment_perception.towel.analysis import analyse_edge_graph, analyse_towel
+    from garment_perception.towel.topology import TopologyParameters
 
     samples = sorted(p for p in Path(folder).iterdir() if p.is_dir())
     if not from_graph and samples and not any((p / "depth_mm.png").exists()
@@ -604,6 +605,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "n": n, "from_graph": from_graph, "noisy": noisy and not from_graph,
         "with_kinds": with_kinds and from_graph, "repeat": max(1, int(repeat)),
         "fold_model": params is None or params.fold_model,
+        "fold_model_folds": (params or TopologyParameters()).fold_model_folds,
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
         "topology_correct_matched": sum(r["topology_correct_matched"] for r in rows),

@@ -121,6 +121,9 @@ def bench_towel(
                                     "for a folding of the unfolded towel that shows the "
                                     "edges (off: the report's rules and indicators "
                                     "alone)."),
+    fold_model_folds: int = typer.Option(3, "--fold-model-folds", min=0, help="The most "
+                                         "folds through the grasp point the search tries "
+                                         "(fewer: a faster search)."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
 ):
     """Topology, corners and grasp proposals against the simulator's ground truth."""
@@ -128,7 +131,8 @@ def bench_towel(
     from garment_perception.towel.topology import TopologyParameters
 
     r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy, with_kinds=with_kinds,
-                            repeat=repeat, params=TopologyParameters(fold_model=fold_model))
+                            repeat=repeat, params=TopologyParameters(
+                                fold_model=fold_model, fold_model_folds=fold_model_folds))
     source = ("edge graphs" + (" with hem and fold labels" if r["with_kinds"] else "")
               if from_graph else f"{'noisy' if noisy else 'exact'} depth")
     stages = ", ".join(f"{k} {v:.1f}" for k, v in r["ms_per_stage"].items() if k != "total")
