@@ -122,7 +122,12 @@ def link_edges(pieces, *, join_distance: float = 8.0, tolerance: float = 20.0,
 
 
 def _graph_from_polylines(polylines, join_distance: float, grasp_pixel=None) -> EdgeGraph:
-    """Junctions from the polylines' ends, merged (single link) within ``join_distance``."""
+    """Junctions from the polylines' ends, merged (single link) within ``join_distance``.
+
+    A junction lies where the lines of its edges' end segments cross, when they cross
+    at one point (:func:`_meeting_point`), and those edges are made to end there;
+    otherwise at the mean of the ends. O(E^2) in NumPy for E polylines.
+    """
     ends = np.array([p[k] for p in polylines for k in (0, -1)]).reshape(-1, 2)
     near = np.hypot(*(ends[:, None] - ends[None]).transpose(2, 0, 1)) <= join_distance
     _, label = connected_components(csr_matrix(near), directed=False)

@@ -775,12 +775,12 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
     stubs = [g.junction(c.end).degree == 1 and np.hypot(*(g.junction(c.end).xy - G))
              < 2 * p.reach for c in chains_g]
     kept = tuple(c for c, stub in zip(chains_g, stubs, strict=True) if not stub)
+    stub_edges = frozenset(e for c, stub in zip(chains_g, stubs, strict=True) if stub
+                           for e in c.edges)
     flat = (p.fold_model and kept and straight_l and len(outer_l) == 2
             and all(ok for ok, stub in zip(straight_g, stubs, strict=True) if not stub)
             and _square_at_lowest(*outer_l, np.radians(p.parallel_tolerance)))
-    models = _search_folds(g, kept, chains_l, p, outline, frozenset(
-        e for c, stub in zip(chains_g, stubs, strict=True) if stub for e in c.edges)) \
-        if flat else ()
+    models = _search_folds(g, kept, chains_l, p, outline, stub_edges) if flat else ()
     polygons = [layer.polygon(g) for layer in layers]
     reading, model_halves = _agreed(models, lines_g, polygons)
     if reading is not None:  # a folding that shows every edge outranks the rules
