@@ -257,3 +257,7 @@ def test_the_cli_renders_layered_towels_with_a_layer_gap(tmp_path):
     assert r.exit_code == 0, r.output
     result = json.loads(out.read_text())
     assert result["fold_model_folds"] == 1 and result["grasp_success_rate"] is not None
+    r = CliRunner().invoke(app, ["simulate", "dataset", "--kind", "folded", "--n", "1",
+                                 "--layer-gap", "0.02", "--out", str(tmp_path / "no")])
+    assert r.exit_code == 1 and "--layer-gap is for --kind towel-layered" in r.output
+    assert not (tmp_path / "no").exists()

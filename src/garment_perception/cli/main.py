@@ -357,6 +357,8 @@ def simulate_dataset_command(
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.sim.dataset import generate_dataset
 
+    if layer_gap is not None and kind != "towel-layered":
+        raise ValueError(f"--layer-gap is for --kind towel-layered, not {kind!r}")
     if kind == "towel-layered":
         from garment_perception.sim.layered import write_layered_towels
 
