@@ -295,7 +295,7 @@ def split_at_turns(pixels, *, epsilon: float = 2.0, step: float = 4.0,
 
 
 def _along_curve(part: np.ndarray) -> np.ndarray:
-    """Each pixel's distance through the piece from its far end (8-neighbour steps).
+    """Return each pixel's distance through the piece from its far end (8-neighbour steps).
 
     The far end is the pixel farthest from an arbitrary one (a double sweep). O(N).
     """
