@@ -229,7 +229,8 @@ def test_layered_towels_with_depth_are_the_same_towels_and_score_from_depth(tmp_
     for k in range(3):
         a, b = (tmp_path / f / f"{k:04d}" for f in ("graphs", "depth"))
         assert (a / "edge_graph.json").read_text() == (b / "edge_graph.json").read_text()
-        assert (b / "depth_mm.png").is_file() and (b / "depth_noisy_mm.png").is_file()
+        assert all((b / f).is_file() for f in ("depth_mm.png", "depth_noisy_mm.png", "mask.png",
+                                                "viz.png"))
         meta = json.loads((b / "meta.json").read_text())
         assert meta["params"]["layer_gap"] == 0.03 and "landmarks" in meta
     for noisy in (False, True):

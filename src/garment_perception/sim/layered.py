@@ -272,7 +272,8 @@ def write_layered_towels(folder, n: int, *, seed: int = 0,
     ``garment bench towel --data FOLDER --from-graph`` scores them. With ``layer_gap``,
     each sample also gets ``depth_mm.png``, ``depth_noisy_mm.png`` (through
     :func:`~garment_perception.sim.camera.structured_light_noise`, seeded
-    ``[seed, i, 1]``) and ``mask.png`` (:func:`render_layered_towel`), and ``meta.json``
+    ``[seed, i, 1]``), ``mask.png`` (:func:`render_layered_towel`) and ``viz.png`` (the
+    depth with the true edges and corners, beside the noisy depth), and ``meta.json``
     the camera and the corners, so the whole chain can be scored from depth; the towels
     are the same as without it.
 
@@ -320,10 +321,29 @@ def _write_depth(towel: LayeredTowel, sample: Path, meta: dict, gap: float,
     cv2.imwrite(str(sample / "depth_mm.png"), depth_to_millimetres(rendering.depth))
     cv2.imwrite(str(sample / "depth_noisy_mm.png"), depth_to_millimetres(noisy))
     cv2.imwrite(str(sample / "mask.png"), rendering.mask.astype(np.uint8) * 255)
+    cv2.imwrite(str(sample / "viz.png"), _viz(rendering.depth, noisy, towel.graph,
+                                              landmarks)[..., ::-1])
     camera = {"K": XTION_K.tolist(), "camera_from_world": np.eye(4).tolist(),
               "width": w, "height": h}
     return {**meta, "params": {**meta["params"], "layer_gap": gap}, "camera": camera,
             "landmarks": landmarks}
+
+
+def _viz(depth: np.ndarray, noisy: np.ndarray, graph: EdgeGraph, landmarks: dict):
+    """Draw the exact depth with the true edges and corners beside the noisy depth (RGB)."""
+    import cv2
+
+    from garment_perception.sim.edge_graph import draw_edge_graph
+    from garment_perception.sim.sample import _colour_depth
+
+    left = draw_edge_graph(_colour_depth(depth), graph.to_dict())
+    for mark in landmarks.values():  # white: in view; magenta: under a flap
+        colour = (255, 255, 255) if mark["visible"] else (255, 0, 255)
+        cv2.circle(left, tuple(int(round(c)) for c in mark["pixel"]), 6, colour, 2)
+    right = _colour_depth(noisy)
+    for image, text in ((left, "depth, true edges and corners"), (right, "noisy depth")):
+        cv2.putText(image, text, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1)
+    return np.hstack([left, right])
 
 
 def _hang(layers: list, grasp: np.ndarray) -> list:
