@@ -170,18 +170,13 @@ def piece_polyline(pixels, *, epsilon: float = 2.0, step: float = 4.0,
     [[0.0, 9.0], [60.0, 9.0]]
     """
     part = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
-    centre = part.mean(axis=0)
-    _, _, vt = np.linalg.svd(part - centre, full_matrices=False)
-    t = (part - centre) @ vt[0]
+    centre, axes = _principal_axes(part)
+    t = (part - centre) @ axes[0]
     ends = part[[np.argmin(t), np.argmax(t)]]
     if not np.isfinite(epsilon) or t.max() - t.min() < 2 * step:
         return ends
     # mean point of each bin along the main direction, between the two extreme pixels
-    bins = np.floor((t - t.min()) / step).astype(np.int64)
-    counts = np.bincount(bins)
-    keep = counts > 0
-    mean = np.stack([np.bincount(bins, part[:, k])[keep] / counts[keep] for k in (0, 1)],
-                    axis=1)
+    mean, _ = _bin_means(part, np.floor((t - t.min()) / step).astype(np.int64))
     line = np.vstack([ends[0], mean[1:-1], ends[1]])
     simple = cv2.approxPolyDP(line.astype(np.float32).reshape(-1, 1, 2), float(epsilon),
                               False).reshape(-1, 2).astype(np.float64)
@@ -207,9 +202,23 @@ def piece_polyline(pixels, *, epsilon: float = 2.0, step: float = 4.0,
 
 def _onto_fitted_line(point: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Project a point onto the total-least-squares line through ``points``. O(n)."""
+    centre, axes = _principal_axes(points)
+    return centre + ((point - centre) @ axes[0]) * axes[0]
+
+
+def _principal_axes(points: np.ndarray) -> tuple:
+    """Return the points' centre and their main and cross directions (rows). O(n)."""
     centre = points.mean(axis=0)
     _, _, vt = np.linalg.svd(points - centre, full_matrices=False)
-    return centre + ((point - centre) @ vt[0]) * vt[0]
+    return centre, vt
+
+
+def _bin_means(points: np.ndarray, bins: np.ndarray) -> tuple:
+    """Return the mean point of each non-empty bin, in bin order, and which are. O(n)."""
+    counts = np.bincount(bins)
+    keep = counts > 0
+    return np.stack([np.bincount(bins, points[:, k])[keep] / counts[keep] for k in (0, 1)],
+                    axis=1), keep
 
 
 def split_at_turns(pixels, *, epsilon: float = 2.0, step: float = 4.0,
@@ -258,9 +267,8 @@ def split_at_turns(pixels, *, epsilon: float = 2.0, step: float = 4.0,
     part = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
     if len(part) < 3:
         return [part]
-    centre = part.mean(axis=0)
-    _, _, vt = np.linalg.svd(part - centre, full_matrices=False)
-    t, across = (part - centre) @ vt[0], (part - centre) @ vt[1]
+    centre, axes = _principal_axes(part)
+    t, across = (part - centre) @ axes[0], (part - centre) @ axes[1]
     bins = np.floor((t - t.min()) / step).astype(np.int64)
     high, low = np.full(bins.max() + 1, -np.inf), np.full(bins.max() + 1, np.inf)
     np.maximum.at(high, bins, across)
@@ -270,11 +278,7 @@ def split_at_turns(pixels, *, epsilon: float = 2.0, step: float = 4.0,
     along = _along_curve(part)
     order = np.argsort(along, kind="stable")
     d = along[order]
-    k = np.floor(d / step).astype(np.int64)
-    counts = np.bincount(k)
-    keep = counts > 0
-    means = np.stack([np.bincount(k, part[order, c])[keep] / counts[keep] for c in (0, 1)],
-                     axis=1)
+    means, keep = _bin_means(part[order], np.floor(d / step).astype(np.int64))
     if len(means) < 3:
         return [part]
     at = cv2.approxPolyDP(means.astype(np.float32).reshape(-1, 1, 2), float(epsilon),
