@@ -64,7 +64,7 @@ def test_a_fold_keeps_the_towel_s_area_and_lays_the_flap_in_front_or_behind():
     area = shapely.Polygon(R).area
     for stack in (front, behind):
         assert len(stack) == 2
-        assert sum(p.area for p, _ in stack) == pytest.approx(area)
+        assert sum(shapely.Polygon(p).area for p, _ in stack) == pytest.approx(area)
     # the flap is the piece that was turned over (its map is a reflection)
     assert np.linalg.det(front[0][1][:2, :2]) < 0 < np.linalg.det(front[1][1][:2, :2])
     assert np.linalg.det(behind[1][1][:2, :2]) < 0 < np.linalg.det(behind[0][1][:2, :2])
@@ -119,6 +119,33 @@ def test_the_search_finds_the_fold_that_drew_the_edges(to_front, toward):
     assert labels == [k for _, k in drawn]
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_the_visible_borders_are_those_an_overlay_of_the_layers_leaves(seed):
+    # the compiled kernel takes each layer as convex; GEOS takes nothing: on random
+    # foldings (through G and lower down, flaps in front and behind) they agree
+    rng = np.random.default_rng(seed)
+    R = unfolded_rectangle(G, L, SIDE)
+    stack = _flat(R)
+    for _ in range(4):
+        through_g = rng.random() < 0.7
+        p = G if through_g else R[1] + rng.random() * (R[2] - R[1])
+        angle = rng.uniform(0, np.pi)
+        folded = fold_stack(stack, p, (np.cos(angle), np.sin(angle)),
+                            keep_xy=L if through_g else G, to_front=rng.random() < 0.5)
+        stack = folded or stack
+    for pieces in (stack, stack[::-1]):
+        found = shapely.union_all([b for b, _ in visible_borders(pieces, R)])
+        front, expected = shapely.Polygon(), []
+        for corners, _ in pieces:
+            ring = shapely.Polygon(corners).exterior
+            expected.append(shapely.difference(ring, front.buffer(0.5)))
+            front = shapely.union(front, shapely.Polygon(corners))
+        expected = shapely.union_all(expected)
+        assert found.length == pytest.approx(expected.length, rel=1e-6, abs=1e-3)
+        assert shapely.difference(found, expected.buffer(1e-6)).length < 1e-3
+        assert shapely.difference(expected, found.buffer(1e-6)).length < 1e-3
+
+
 def test_an_outline_no_folding_of_the_rectangle_gives_is_not_explained():
     # a triangle G-A-L: half the towel missing with no fold line to show for it
     R = unfolded_rectangle(G, L, SIDE)
@@ -137,7 +164,7 @@ def test_the_layer_holding_l_is_on_the_diagonal_and_the_flap_on_its_half():
     seen = _seen(stack, R)
     heads = [np.arctan2(*(R[3] - G)[::-1]), np.arctan2(*d[::-1])]
     best = explain_by_folds(seen, G, L, SIDE, heads, outer=tuple(heads), max_folds=1)
-    flap, rest = (np.asarray(p.exterior.coords)[:-1] for p, _ in stack)
+    flap, rest = (p for p, _ in stack)
     halves = layer_halves(best[0], [flap, rest])
     a_left = _cross(L - G, R[1] - G) > 0  # the image side of G -> L that A lies on
     assert halves == {0: "left" if a_left else "right", 1: "diagonal"}
@@ -229,7 +256,7 @@ def test_the_creases_are_the_fold_lines_laid_flat_on_the_towel():
     for p in (P1, P2):
         stack = fold_stack(stack, G, p - G, keep_xy=L, to_front=True)
     assert len(stack) == 4
-    pieces = tuple((np.asarray(q.exterior.coords)[:-1], A) for q, A in stack)
+    pieces = tuple(stack)
     creases = FoldExplanation(R, (), (True, True), False, pieces, 1.0).creases()
     lines = shapely.multilinestrings(creases)
     # the first fold's line, and the second's where the towel did not move, lie flat

@@ -32,10 +32,20 @@ side of.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import shapely
+
+from garment_perception.towel._folds_nb import (
+    agreement_kernel,
+    hidden_stretches_kernel,
+    near_distances_kernel,
+    shoelace_kernel,
+    shown_agreement_kernel,
+    split_convex_kernel,
+)
 
 __all__ = [
     "FoldExplanation",
@@ -50,7 +60,6 @@ __all__ = [
 ]
 
 FOLD_LINE = -1  # the label of a border that is a fold, not a side of the rectangle
-_FAR = 1e4  # pixels: half-planes reach past any image
 _MIN_AREA = 4.0  # square pixels: smaller pieces are not seen as layers
 _GRID = 1e-6  # pixels: overlays snap-round to this (layer borders meet at a hair's breadth)
 
@@ -116,9 +125,8 @@ class FoldExplanation:
 
         >>> R = unfolded_rectangle([0, 0], [30, 40], np.arctan2(0, -1))
         >>> d = (R[1] + R[2]) / 2 - R[0]
-        >>> stack = fold_stack([(shapely.Polygon(R), np.eye(3))], R[0], d, keep_xy=R[2],
-        ...                    to_front=True)
-        >>> pieces = tuple((np.asarray(q.exterior.coords)[:-1], A) for q, A in stack)
+        >>> pieces = tuple(fold_stack([(R, np.eye(3))], R[0], d, keep_xy=R[2],
+        ...                           to_front=True))
         >>> once = FoldExplanation(R, ((R[0], d / np.hypot(*d)),), (True,), False, pieces,
         ...                        1.0)
         >>> [c.round(6).tolist() for c in once.creases()]
@@ -164,31 +172,32 @@ def unfolded_rectangle(grasp_xy, lowest_xy, side_heading: float) -> np.ndarray:
     return np.array([G, A, L, G + L - A])
 
 
-def _half_planes(point: np.ndarray, direction: np.ndarray, keep_xy) -> np.ndarray:
-    """Return the two half-planes of the line through ``point`` along unit ``direction``.
-
-    The first holds ``keep_xy``, the second the other side (shapely polygons reaching
-    ``_FAR`` pixels).
-    """
-    n = np.array([-direction[1], direction[0]])
-    n = n * (np.sign(n @ (np.asarray(keep_xy, dtype=np.float64) - point)) or 1.0)
-    a, b = point - _FAR * direction, point + _FAR * direction
-    return shapely.polygons(np.array([[a, b, b + side * _FAR * n, a + side * _FAR * n]
-                                      for side in (1.0, -1.0)]))
+def _corners(polygon) -> np.ndarray:
+    """Return a layer's corners, (K, 2) float64, from a polygon or an array of them."""
+    if isinstance(polygon, shapely.Polygon):
+        return np.ascontiguousarray(shapely.get_coordinates(polygon.exterior)[:-1])
+    return np.ascontiguousarray(polygon, dtype=np.float64)
 
 
 def _reflection(point: np.ndarray, direction: np.ndarray) -> np.ndarray:
     """Return the 3 x 3 reflection across the line through ``point`` along unit ``direction``."""
-    M = 2 * np.outer(direction, direction) - np.eye(2)
-    out = np.eye(3)
-    out[:2, :2], out[:2, 2] = M, point - M @ point
-    return out
+    (x, y), (u, v) = point, direction
+    a, b, c = 2 * u * u - 1, 2 * u * v, 2 * v * v - 1
+    return np.array([[a, b, x - a * x - b * y], [b, c, y - b * x - c * y], [0.0, 0.0, 1.0]])
 
 
 def _area(geometry) -> shapely.Geometry:
     """Return the polygons of an overlay's result (snap-rounding can leave slivers as lines)."""
     return shapely.multipolygons([q for q in shapely.get_parts(geometry)
                                   if isinstance(q, shapely.Polygon)])
+
+
+def _overlap_area(a, b) -> float:
+    """Return the area of ``a`` and ``b``'s intersection, snap-rounded only if GEOS needs it."""
+    try:
+        return float(shapely.area(shapely.intersection(a, b)))
+    except shapely.errors.GEOSException:  # edges a hair's breadth apart GEOS cannot node
+        return float(shapely.area(shapely.intersection(a, b, grid_size=_GRID)))
 
 
 def _moved(polygon, A: np.ndarray):
@@ -201,9 +210,10 @@ def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> li
 
     Parameters
     ----------
-    pieces : list of (shapely.Polygon, ndarray of shape (3, 3))
-        The layers front to back: each one's shape as it hangs and the affine map from
-        the unfolded towel to there.
+    pieces : list of (ndarray of shape (K, 2) or shapely.Polygon, ndarray of shape (3, 3))
+        The layers front to back: each one's corners as it hangs (a convex polygon, as
+        every layer of a folded rectangle is) and the affine map from the unfolded
+        towel to there.
     point, direction : array_like of shape (2,)
         The fold line: a point on it and its direction (any length).
     keep_xy : array_like of shape (2,)
@@ -214,13 +224,15 @@ def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> li
 
     Returns
     -------
-    list of (shapely.Polygon, ndarray of shape (3, 3)) or None
+    list of (ndarray of shape (K, 2), ndarray of shape (3, 3)) or None
         The folded stack front to back (turned over, the flap's layers come in reverse
-        order); None if the line does not cut the stack in two.
+        order; parts of at most 4 square pixels dropped); None if the line does not cut
+        the stack in two.
 
     Notes
     -----
-    Two polygon intersections per layer (GEOS): O(P V log V) for P layers of V corners.
+    Each convex layer is cut by the line in one pass over its corners: O(P V) for P
+    layers of V corners.
 
     Examples
     --------
@@ -228,7 +240,7 @@ def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> li
 
     >>> square = [(shapely.box(0, 0, 10, 10), np.eye(3))]
     >>> folded = fold_stack(square, (0, 0), (1, 1), keep_xy=(10, 0), to_front=True)
-    >>> [round(p.area) for p, _ in folded]
+    >>> [round(shapely.Polygon(p).area) for p, _ in folded]
     [50, 50]
     >>> fold_stack(square, (20, 0), (0, 1), keep_xy=(0, 0), to_front=True) is None
     True
@@ -236,17 +248,18 @@ def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> li
     p = np.asarray(point, dtype=np.float64)
     d = np.asarray(direction, dtype=np.float64)
     d = d / np.hypot(*d)
-    keep, lift = _half_planes(p, d, keep_xy)
-    shapes = np.array([poly for poly, _ in pieces], dtype=object)
+    n = np.array([-d[1], d[0]])
+    n = n * (np.sign(n @ (np.asarray(keep_xy, dtype=np.float64) - p)) or 1.0)
     stays, flaps = [], []
-    for half, out in ((keep, stays), (lift, flaps)):
-        for part, (_, A) in zip(shapely.intersection(shapes, half), pieces, strict=True):
-            out += [(q, A) for q in shapely.get_parts(part)
-                    if isinstance(q, shapely.Polygon) and q.area > _MIN_AREA]
+    for polygon, A in pieces:
+        for part, out in zip(split_convex_kernel(_corners(polygon), p, n), (stays, flaps),
+                             strict=True):
+            if len(part) >= 3 and 0.5 * abs(shoelace_kernel(part)) > _MIN_AREA:
+                out.append((part, A))
     if not stays or not flaps:
         return None
     R = _reflection(p, d)
-    turned = [(_moved(q, R), R @ A) for q, A in flaps[::-1]]
+    turned = [(q @ R[:2, :2].T + R[:2, 2], R @ A) for q, A in flaps[::-1]]
     return turned + stays if to_front else stays + turned
 
 
@@ -288,33 +301,33 @@ def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) ->
 
     Notes
     -----
-    One line difference per border segment against the union of the layers in front:
-    O(P^2 V log V) for P layers of V corners.
+    Each side of a layer against each layer in front (a line meets a convex layer, and
+    the band around it, in one interval): O(P^2 V^2) for P layers of V corners.
     """
-    polys = [p if isinstance(p, shapely.Polygon) else shapely.Polygon(p) for p, _ in pieces]
-    if not polys:
+    if not len(pieces):
         return []
-    # what lies in front of each layer: the union of the layers before it
-    covered = [shapely.Polygon()]
-    for poly in polys[:-1]:
-        covered.append(_area(shapely.union(covered[-1], poly, grid_size=_GRID)))
-    segments, layer = [], []
-    for k, poly in enumerate(polys):
-        xy = shapely.get_coordinates(poly.exterior)
-        keep = np.hypot(*np.diff(xy, axis=0).T) >= 1e-6
-        segments.append(np.stack([xy[:-1][keep], xy[1:][keep]], axis=1))
-        layer.append(np.full(int(keep.sum()), k))
-    segments, layer = np.concatenate(segments), np.concatenate(layer)
+    xy, starts = _stacked(pieces)
+    side, t0, t1 = hidden_stretches_kernel(xy, starts, float(tolerance), 1e-3)
+    layer = np.searchsorted(starts, side, side="right") - 1
+    a = xy[side]
+    b = xy[np.where(side + 1 == starts[layer + 1], starts[layer], side + 1)]
     back = np.linalg.inv(np.array([A for _, A in pieces]))[layer]
-    flat = np.einsum("nij,nsj->nsi", back[:, :2, :2], segments) + back[:, None, :2, 2]
+    flat = np.einsum("nij,nsj->nsi", back[:, :2, :2], np.stack([a, b], axis=1)) \
+        + back[:, None, :2, 2]
     # unfolded, a hem lies on its side to rounding: a fold line a hair's breadth from
     # a side (a sliver of a flap) is still a fold
-    sides = _sides_of(flat[:, 0], flat[:, 1], rectangle, 1e-2)
-    hidden = shapely.buffer(np.array(covered, dtype=object), tolerance)[layer]
-    seen = shapely.difference(shapely.linestrings(segments), hidden)
-    parts, index = shapely.get_parts(seen, return_index=True)
-    keep = (shapely.get_type_id(parts) == 1) & (shapely.length(parts) > 1e-3)
-    return [(s, int(sides[i])) for s, i in zip(parts[keep], index[keep], strict=True)]
+    labels = _sides_of(flat[:, 0], flat[:, 1], rectangle, 1e-2)
+    d = b - a
+    lines = shapely.linestrings(np.stack([a + t0[:, None] * d, a + t1[:, None] * d], axis=1))
+    return list(zip(lines, labels.tolist(), strict=True))
+
+
+def _stacked(pieces) -> tuple:
+    """Return the layers' corners one after the other (V, 2) and where each starts (P + 1,)."""
+    corners = [_corners(p) for p, _ in pieces]
+    starts = np.zeros(len(corners) + 1, dtype=np.int64)
+    np.cumsum([len(c) for c in corners], out=starts[1:])
+    return np.ascontiguousarray(np.concatenate(corners)), starts
 
 
 def _sample(lines, step: float) -> np.ndarray:
@@ -327,6 +340,13 @@ def _sample(lines, step: float) -> np.ndarray:
     k = np.arange(len(line)) - np.repeat(np.cumsum(n + 1) - (n + 1), n + 1)
     return shapely.get_coordinates(shapely.line_interpolate_point(
         lines[line], k / n[line], normalized=True))
+
+
+def _segments(lines) -> np.ndarray:
+    """Return the straight pieces of lines, (n, 2, 2) float64."""
+    out = [np.stack([xy[:-1], xy[1:]], axis=1)
+           for xy in (shapely.get_coordinates(line) for line in lines) if len(xy) > 1]
+    return np.concatenate(out) if out else np.zeros((0, 2, 2))
 
 
 def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) -> float:
@@ -350,7 +370,8 @@ def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) 
 
     Notes
     -----
-    O((m + n) log(m + n)) for m and n sampled points (GEOS distances to a line set).
+    O(m s + n r) for m and n sampled points and r and s straight pieces of ``shown``
+    and ``seen`` (pieces far from a point are passed over by their bounding boxes).
 
     Examples
     --------
@@ -364,33 +385,41 @@ def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) 
     """
     if not len(shown) or not len(seen):
         return 0.0
-    return _agreement(shown, shapely.points(_sample(seen, step)),
-                      shapely.multilinestrings(list(seen)), tolerance, step)[0]
+    return _agreement(_sample(shown, step), _segments(shown), _sample(seen, step),
+                      _segments(seen), tolerance)[0]
 
 
-def _agreement(shown, seen_points, seen_lines, tolerance: float, step: float) -> tuple:
-    """Return :func:`border_agreement` and the residual, the seen lines sampled once.
+def _agreement(shown_points, shown_segments, seen_points, seen_segments,
+               tolerance: float) -> tuple:
+    """Return :func:`border_agreement` and the residual from sampled points and pieces.
 
     The residual is the largest distance of a point of either set from the other set,
     at most ``tolerance``.
     """
-    gaps = (shapely.distance(shapely.points(_sample(shown, step)), seen_lines),
-            shapely.distance(seen_points, shapely.multilinestrings(list(shown))))
-    a, b = (float(np.mean(d <= tolerance)) for d in gaps)
-    score = 0.0 if min(a, b) == 0 else 2 * a * b / (a + b)
-    return score, float(min(max(d.max(initial=0.0) for d in gaps), tolerance))
+    def ends(segments):
+        return segments[:, 0].copy(), segments[:, 1].copy()
+
+    return agreement_kernel(np.ascontiguousarray(shown_points), *ends(shown_segments),
+                            np.ascontiguousarray(seen_points), *ends(seen_segments),
+                            float(tolerance))
 
 
 # --- the search ------------------------------------------------------------------------
 
+# the search's angle bookkeeping is scalar: plain floats and math, not NumPy scalars
+
 def _unit(angle: float) -> np.ndarray:
-    return np.array([np.cos(angle), np.sin(angle)])
+    return np.array([math.cos(angle), math.sin(angle)])
 
 
-def _left_of(angle: float, point: np.ndarray) -> float:
+def _wrap(angle: float) -> float:
+    """Return ``angle`` wrapped into (-pi, pi]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def _left_of(angle: float, point) -> float:
     """Signed side of ``point`` (relative to G) of the line through G at ``angle``."""
-    u = _unit(angle)
-    return float(u[0] * point[1] - u[1] * point[0])
+    return math.cos(angle) * float(point[1]) - math.sin(angle) * float(point[0])
 
 
 def _turned_back(heading: float, later: tuple, lowest: np.ndarray) -> set:
@@ -402,13 +431,13 @@ def _turned_back(heading: float, later: tuple, lowest: np.ndarray) -> set:
     """
     now = {heading}
     for fold in later[::-1]:
-        before = set()
+        keep, before = _left_of(fold, lowest), set()
         for h in now:
-            if _left_of(fold, _unit(h)) * _left_of(fold, lowest) < -1e-9:
+            if math.sin(h - fold) * keep < -1e-9:
                 continue  # on the side the fold emptied: nothing lies there
             before |= {h, 2 * fold - h}
         now = before
-    return {float(np.angle(np.exp(1j * h))) for h in now}
+    return {_wrap(h) for h in now}
 
 
 def _rays_at_g(sides: tuple, angles: tuple, lowest: np.ndarray) -> np.ndarray:
@@ -421,16 +450,21 @@ def _rays_at_g(sides: tuple, angles: tuple, lowest: np.ndarray) -> np.ndarray:
     rays = list(sides)
     for fold in angles:
         keep = _left_of(fold, lowest)
-        rays = [2 * fold - r if _left_of(fold, _unit(r)) * keep < -1e-9 else r
-                for r in rays] + [fold, fold + np.pi]
+        rays = [2 * fold - r if math.sin(r - fold) * keep < -1e-9 else r
+                for r in rays] + [fold, fold + math.pi]
     return np.asarray(rays)
 
 
-def _distinct(angles, used: tuple, within: float = np.radians(0.2)) -> list:
+def _distinct(angles, used: tuple, within: float = math.radians(0.2)) -> list:
     """Angles apart from each other and from the lines ``used`` (as lines, mod pi)."""
-    out = []
+    out, tau = [], 2 * math.pi
+
+    def apart(a, b):  # |a - b| as lines, doubled: (2 (a - b)) mod 2 pi, folded
+        d = (2 * (a - b)) % tau
+        return min(d, tau - d) > 2 * within
+
     for a in sorted(angles):
-        if all(abs(np.angle(np.exp(2j * (a - b)))) > 2 * within for b in (*out, *used)):
+        if all(apart(a, b) for b in (*out, *used)):
             out.append(a)
     return out
 
@@ -565,9 +599,15 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     outline = _outline(seen) if outline is None else outline
     if outline.is_empty or outline.area <= 0:
         return
-    start = [(shapely.Polygon(rectangle), np.eye(3))]
-    seen_points = shapely.points(_sample(seen, 2.0))  # border_agreement's own samples
-    seen_lines = shapely.multilinestrings(seen)
+    # the gate below compares areas: the half-pixel steps of a traced mask's outline
+    # change its area by a few square pixels in a hundred thousand, and cost the
+    # overlay most of its time
+    gate = outline.simplify(0.5)
+    gate_area = shapely.area(gate)
+    start = [(rectangle, np.eye(3))]
+    seen_points = _sample(seen, 2.0)  # border_agreement's own samples
+    seen_segments = _segments(seen)
+    seen_a, seen_b = seen_segments[:, 0].copy(), seen_segments[:, 1].copy()
     lowers = _lower_lines(outline, seen, G, L, tolerance)
     stacks = {(): start}  # the folded stack after each sequence of (line, way) tried
 
@@ -596,25 +636,26 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
             shape = fold(lines, [True] * len(lines))  # the outline is the same either way
             if shape is None:
                 continue
-            union = _area(shapely.union_all([q for q, _ in shape], grid_size=_GRID))
-            if shapely.area(shapely.intersection(union, outline, grid_size=_GRID)) < \
-                    outline_iou * shapely.area(shapely.union(union, outline, grid_size=_GRID)):
+            union = _area(shapely.union_all([shapely.Polygon(q) for q, _ in shape],
+                                            grid_size=_GRID))
+            both = _overlap_area(union, gate)
+            if both < outline_iou * (shapely.area(union) + gate_area - both):
                 continue
             # the flap order moves the layers, not their borders: the share of the
             # edges seen that lie on some border caps the agreement of every order
-            on = float(np.mean(shapely.distance(seen_points, shapely.multilinestrings(
-                [q.exterior for q, _ in shape])) <= tolerance))
+            xy = np.concatenate([q for q, _ in shape])
+            ends = np.concatenate([np.roll(q, -1, axis=0) for q, _ in shape])
+            on = float(np.mean(near_distances_kernel(seen_points, xy, ends, tolerance)
+                               <= tolerance))
             if 2 * on / (1 + on) < at_least:
                 continue
             for fronts in itertools.product((True, False), repeat=len(lines)):
                 stack = fold(lines, fronts)
                 for turned in (False, True):
-                    pieces = tuple((np.asarray(q.exterior.coords)[:-1], A)
-                                   for q, A in (stack[::-1] if turned else stack))
-                    shown = [b for b, _ in visible_borders(pieces, rectangle)]
-                    score, residual = _agreement(
-                        shown, seen_points, seen_lines, tolerance,
-                        2.0) if shown else (0.0, tolerance)
+                    pieces = tuple(stack[::-1] if turned else stack)
+                    score, residual = shown_agreement_kernel(
+                        *_stacked(pieces), 0.5, seen_points, seen_a, seen_b, tolerance,
+                        2.0)
                     yield FoldExplanation(rectangle, tuple(lines), fronts, turned, pieces,
                                           score, residual)
 

@@ -1,0 +1,273 @@
+"""Compiled kernels of the folding search: convex layers cut, hidden and compared.
+
+Private: inputs are contiguous float64 arrays already checked by
+:mod:`garment_perception.towel.synthesis`. Every layer of a folded rectangle is a
+convex polygon (a rectangle cut by lines and turned over stays convex), which is what
+makes these kernels short: a line meets a convex polygon, or the band ``tolerance``
+wide around one, in a single interval.
+"""
+
+import numpy as np
+from numba import njit
+
+__all__ = ["agreement_kernel", "hidden_stretches_kernel", "near_distances_kernel",
+           "shoelace_kernel", "shown_agreement_kernel", "split_convex_kernel"]
+
+
+@njit(cache=True)
+def shoelace_kernel(corners):
+    """Return twice the signed area of a polygon's corners (K, 2).
+
+    Positive for corners anticlockwise with y up (the shoelace formula). O(K).
+    """
+    k = corners.shape[0]
+    twice = 0.0
+    for i in range(k):
+        u = corners[i]
+        v = corners[(i + 1) % k]
+        twice += u[0] * v[1] - v[0] * u[1]
+    return twice
+
+
+@njit(cache=True)
+def split_convex_kernel(corners, point, normal):
+    """Cut a convex polygon by a line into the parts on its two sides.
+
+    ``corners`` (K, 2) in order (either way round, not closed); the line holds ``point``
+    and has ``normal``. Returns ``(plus, minus)``: the corners of the part with
+    ``normal . (x - point) >= 0`` and of the other part, each (M, 2), possibly empty.
+    O(K) (Sutherland-Hodgman against one half-plane).
+    """
+    k = corners.shape[0]
+    plus = np.empty((k + 2, 2))
+    minus = np.empty((k + 2, 2))
+    n_plus = 0
+    n_minus = 0
+    for i in range(k):
+        a = corners[i]
+        b = corners[(i + 1) % k]
+        sa = normal[0] * (a[0] - point[0]) + normal[1] * (a[1] - point[1])
+        sb = normal[0] * (b[0] - point[0]) + normal[1] * (b[1] - point[1])
+        if sa >= 0.0:
+            plus[n_plus] = a
+            n_plus += 1
+        if sa <= 0.0:
+            minus[n_minus] = a
+            n_minus += 1
+        if (sa > 0.0 > sb) or (sa < 0.0 < sb):  # the edge crosses the line
+            t = sa / (sa - sb)
+            x = a[0] + t * (b[0] - a[0])
+            y = a[1] + t * (b[1] - a[1])
+            plus[n_plus, 0] = x
+            plus[n_plus, 1] = y
+            minus[n_minus, 0] = x
+            minus[n_minus, 1] = y
+            n_plus += 1
+            n_minus += 1
+    return plus[:n_plus].copy(), minus[:n_minus].copy()
+
+
+@njit(cache=True)
+def _clip(lo, hi, p, q):
+    """Narrow ``[lo, hi]`` to the t with ``p + q t >= 0``."""
+    if q > 0.0:
+        lo = max(lo, -p / q)
+    elif q < 0.0:
+        hi = min(hi, -p / q)
+    elif p < 0.0:
+        hi = -1.0
+    return lo, hi
+
+
+@njit(cache=True)
+def _near_interval(a, b, xy, start, stop, tolerance):
+    """Return the ``t`` in [0, 1] where ``a + t (b - a)`` lies near a convex polygon.
+
+    Near: within ``tolerance``; the polygon is ``xy[start:stop]``. The band around it
+    is the polygon itself, a rectangle along each side and a disk at each corner; each
+    meets the line in an interval and, the band being convex, their hull is where it
+    meets the band.
+    Returns ``(lo, hi)``, ``lo > hi`` when empty. O(K) for K corners.
+    """
+    dx = b[0] - a[0]
+    dy = b[1] - a[1]
+    k = stop - start
+    turn = 1.0 if shoelace_kernel(xy[start:stop]) >= 0.0 else -1.0
+    best_lo, best_hi = 2.0, -1.0
+    lo, hi = 0.0, 1.0  # inside the polygon: on the inner side of every side's line
+    for i in range(k):
+        u = xy[start + i]
+        v = xy[start + (i + 1) % k]
+        ex, ey = v[0] - u[0], v[1] - u[1]
+        lo, hi = _clip(lo, hi, turn * (ex * (a[1] - u[1]) - ey * (a[0] - u[0])),
+                       turn * (ex * dy - ey * dx))
+    if lo <= hi:
+        best_lo, best_hi = lo, hi
+    for i in range(k):
+        u = xy[start + i]
+        v = xy[start + (i + 1) % k]
+        ex, ey = v[0] - u[0], v[1] - u[1]
+        length = np.hypot(ex, ey)
+        if length > 0.0:  # the rectangle along the side
+            wx, wy = ex / length, ey / length
+            along = wx * (a[0] - u[0]) + wy * (a[1] - u[1])
+            rate = wx * dx + wy * dy
+            off = wx * (a[1] - u[1]) - wy * (a[0] - u[0])
+            off_rate = wx * dy - wy * dx
+            lo, hi = 0.0, 1.0
+            lo, hi = _clip(lo, hi, along, rate)
+            lo, hi = _clip(lo, hi, length - along, -rate)
+            lo, hi = _clip(lo, hi, tolerance - off, -off_rate)
+            lo, hi = _clip(lo, hi, tolerance + off, off_rate)
+            if lo <= hi:
+                best_lo, best_hi = min(best_lo, lo), max(best_hi, hi)
+        # the disk at the corner: |a - u + t d|^2 <= tolerance^2
+        fx, fy = a[0] - u[0], a[1] - u[1]
+        qa = dx * dx + dy * dy
+        qb = fx * dx + fy * dy
+        qc = fx * fx + fy * fy - tolerance * tolerance
+        if qa > 0.0:
+            disc = qb * qb - qa * qc
+            if disc >= 0.0:
+                root = np.sqrt(disc)
+                lo, hi = max(0.0, (-qb - root) / qa), min(1.0, (-qb + root) / qa)
+                if lo <= hi:
+                    best_lo, best_hi = min(best_lo, lo), max(best_hi, hi)
+    return best_lo, best_hi
+
+
+@njit(cache=True)
+def hidden_stretches_kernel(xy, starts, tolerance, min_length):
+    """Return the stretches of the layers' sides that no layer in front comes near.
+
+    ``xy`` (V, 2): the layers' corners one after the other, front to back, layer ``k``
+    being ``xy[starts[k]:starts[k + 1]]``, each a convex polygon. A side of layer ``k``
+    is hidden where it lies within ``tolerance`` of a layer ``j < k``. Returns
+    ``(side, t0, t1)``: for each visible stretch, the side it lies on (its first corner's
+    index in ``xy``) and where it starts and ends along it (0 to 1); stretches shorter
+    than ``min_length`` (and sides shorter than 1e-6) are left out. O((P V)^2) for P
+    layers of V corners.
+    """
+    n_layers = starts.shape[0] - 1
+    total = xy.shape[0]
+    side = np.empty(4 * total * (n_layers + 1), dtype=np.int64)
+    t0 = np.empty(side.shape[0])
+    t1 = np.empty(side.shape[0])
+    lo = np.empty(n_layers)
+    hi = np.empty(n_layers)
+    n_out = 0
+    for k in range(n_layers):
+        s, e = starts[k], starts[k + 1]
+        for i in range(s, e):
+            a = xy[i]
+            b = xy[s + (i - s + 1) % (e - s)]
+            length = np.hypot(b[0] - a[0], b[1] - a[1])
+            if length < 1e-6:
+                continue
+            m = 0
+            for j in range(k):
+                x, y = _near_interval(a, b, xy, starts[j], starts[j + 1], tolerance)
+                if x <= y:
+                    lo[m], hi[m] = x, y
+                    m += 1
+            order = np.argsort(lo[:m])
+            at = 0.0
+            for r in range(m + 1):  # sweep the hidden intervals left to right
+                nxt = 1.0 if r == m else lo[order[r]]
+                if (nxt - at) * length > min_length:
+                    side[n_out], t0[n_out], t1[n_out] = i, at, nxt
+                    n_out += 1
+                if r < m:
+                    at = max(at, hi[order[r]])
+    return side[:n_out].copy(), t0[:n_out].copy(), t1[:n_out].copy()
+
+
+@njit(cache=True)
+def near_distances_kernel(points, a, b, tolerance):
+    """Return each point's distance from the nearest segment ``a[i]-b[i]``, if near.
+
+    Near: within ``tolerance``. Points farther from every segment get a value above it (the
+    segments whose bounding box lies farther away are skipped, so the distance is not
+    known there). O(m n) for m points and n segments.
+    """
+    n = a.shape[0]
+    lo_x = np.minimum(a[:, 0], b[:, 0]) - tolerance
+    hi_x = np.maximum(a[:, 0], b[:, 0]) + tolerance
+    lo_y = np.minimum(a[:, 1], b[:, 1]) - tolerance
+    hi_y = np.maximum(a[:, 1], b[:, 1]) + tolerance
+    out = np.full(points.shape[0], 2.0 * tolerance + 1.0)
+    for p in range(points.shape[0]):
+        x, y = points[p, 0], points[p, 1]
+        best = out[p] * out[p]
+        for i in range(n):
+            if x < lo_x[i] or x > hi_x[i] or y < lo_y[i] or y > hi_y[i]:
+                continue
+            dx, dy = b[i, 0] - a[i, 0], b[i, 1] - a[i, 1]
+            fx, fy = x - a[i, 0], y - a[i, 1]
+            q = dx * dx + dy * dy
+            t = 0.0 if q == 0.0 else min(1.0, max(0.0, (fx * dx + fy * dy) / q))
+            ex, ey = fx - t * dx, fy - t * dy
+            best = min(best, ex * ex + ey * ey)
+        out[p] = np.sqrt(best)
+    return out
+
+
+@njit(cache=True)
+def agreement_kernel(shown_points, shown_a, shown_b, seen_points, seen_a, seen_b, tolerance):
+    """Return how well two sets of segments cover each other, and the largest gap.
+
+    Each set is given by points sampled along it and by its segments ``a[i]-b[i]``.
+    The score is the harmonic mean of the shares of each set's points within
+    ``tolerance`` of the other set's segments (0 if either share is 0); the gap is
+    the largest distance of a point from the other set, at most ``tolerance``.
+    O(m s + n r) for m and n points and r and s segments.
+    """
+    gap = 0.0
+    shares = np.zeros(2)
+    for which in range(2):
+        if which == 0:
+            d = near_distances_kernel(shown_points, seen_a, seen_b, tolerance)
+        else:
+            d = near_distances_kernel(seen_points, shown_a, shown_b, tolerance)
+        if d.shape[0] == 0:
+            continue
+        shares[which] = np.mean(d <= tolerance)
+        gap = max(gap, d.max())
+    a, b = shares[0], shares[1]
+    score = 0.0 if min(a, b) == 0.0 else 2.0 * a * b / (a + b)
+    return score, min(gap, tolerance)
+
+
+@njit(cache=True)
+def shown_agreement_kernel(xy, starts, hide, seen_points, seen_a, seen_b, tolerance, step):
+    """Return :func:`agreement_kernel` of a stack's visible borders and the edges seen.
+
+    The stack is ``xy`` and ``starts`` as in :func:`hidden_stretches_kernel` (sides
+    within ``hide`` of a layer in front hidden); its visible stretches are sampled
+    every ``step`` (ends included, as the edges seen were). ``(0, tolerance)`` when
+    nothing shows. O((P V)^2 + m s + n r).
+    """
+    side, t0, t1 = hidden_stretches_kernel(xy, starts, hide, 1e-3)
+    n = side.shape[0]
+    if n == 0:
+        return 0.0, tolerance
+    a = np.empty((n, 2))
+    b = np.empty((n, 2))
+    count = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        k = np.searchsorted(starts, side[i], side="right") - 1
+        nxt = side[i] + 1 if side[i] + 1 < starts[k + 1] else starts[k]
+        for c in range(2):
+            d = xy[nxt, c] - xy[side[i], c]
+            a[i, c] = xy[side[i], c] + t0[i] * d
+            b[i, c] = xy[side[i], c] + t1[i] * d
+        count[i] = max(int(np.ceil(np.hypot(b[i, 0] - a[i, 0], b[i, 1] - a[i, 1]) / step)), 1)
+    points = np.empty((int(count.sum() + n), 2))
+    at = 0
+    for i in range(n):
+        for k in range(count[i] + 1):
+            t = k / count[i]
+            points[at, 0] = a[i, 0] + t * (b[i, 0] - a[i, 0])
+            points[at, 1] = a[i, 1] + t * (b[i, 1] - a[i, 1])
+            at += 1
+    return agreement_kernel(points, a, b, seen_points, seen_a, seen_b, tolerance)
