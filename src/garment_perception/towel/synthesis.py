@@ -588,9 +588,10 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     Notes
     -----
     For k chains at ``G`` and f folds, at most ``2 (2k)(4k)...(2^(f-1) k)`` line
-    sequences are folded (O(f P V log V) each), and ``2^(f+1)`` flap orders of the
-    few whose outline matches and whose borders hold the edges seen are drawn
-    (:func:`visible_borders`, the costly step).
+    sequences are folded (O(f P V) each, P layers of V corners), and ``2^(f+1)`` flap
+    orders of the few whose borders hold the edges seen and whose outline matches are
+    drawn and compared (O((P V)^2 + m s + n r) each: :func:`visible_borders` and
+    :func:`border_agreement`, compiled).
     """
     G = np.asarray(grasp_xy, dtype=np.float64)
     L = np.asarray(lowest_xy, dtype=np.float64)
@@ -636,18 +637,19 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
             shape = fold(lines, [True] * len(lines))  # the outline is the same either way
             if shape is None:
                 continue
+            # the flap order moves the layers, not their borders: the share of the
+            # edges seen that lie on some border caps the agreement of every order
+            xy, starts = _stacked(shape)
+            after = np.arange(1, len(xy) + 1)
+            after[starts[1:] - 1] = starts[:-1]
+            on = float(np.mean(near_distances_kernel(seen_points, xy, xy[after], tolerance)
+                               <= tolerance))
+            if 2 * on / (1 + on) < at_least:
+                continue
             union = _area(shapely.union_all([shapely.Polygon(q) for q, _ in shape],
                                             grid_size=_GRID))
             both = _overlap_area(union, gate)
             if both < outline_iou * (shapely.area(union) + gate_area - both):
-                continue
-            # the flap order moves the layers, not their borders: the share of the
-            # edges seen that lie on some border caps the agreement of every order
-            xy = np.concatenate([q for q, _ in shape])
-            ends = np.concatenate([np.roll(q, -1, axis=0) for q, _ in shape])
-            on = float(np.mean(near_distances_kernel(seen_points, xy, ends, tolerance)
-                               <= tolerance))
-            if 2 * on / (1 + on) < at_least:
                 continue
             for fronts in itertools.product((True, False), repeat=len(lines)):
                 stack = fold(lines, fronts)
