@@ -228,6 +228,36 @@ def test_the_bound_on_agreement_skips_only_foldings_that_cannot_reach_it(where, 
     assert (max(every.values()) > 0.99) == bool(reach) == bool(kept)
 
 
+def test_a_budget_stops_the_search_and_what_it_stopped_short_of_is_not_found():
+    # two folds through G, the first line hidden by the second flap (found by the
+    # second search): a budget keeps the foldings of the sequences tried first, and
+    # one that ends before the right sequence finds nothing (it caps, it does not guess)
+    R = unfolded_rectangle(G, L, SIDE)
+    stack = _flat(R)
+    for corner, t in ((1, 0.6), (3, 0.7)):
+        stack = fold_stack(stack, G, R[corner] + t * (R[2] - R[corner]) - G, keep_xy=L,
+                           to_front=True)
+    seen = _seen(stack, R)
+    heads, outer = _chains_at_g(seen)
+
+    def searched(budget):
+        return [(len(e.folds), e.to_front, e.turned, round(e.agreement, 9)) for e in
+                foldings(seen, G, L, SIDE, heads, outer=outer, max_folds=2, budget=budget,
+                         hidden_folds=True)]
+
+    every = searched(None)
+    assert searched(0) == [] and searched(10_000) == every
+    kept = [searched(b) for b in range(1, 20)]
+    assert all(k == every[:len(k)] for k in kept)  # a prefix: the first sequences
+    reached = next(b for b, k in enumerate(kept, 1) if max((x[-1] for x in k), default=0) > 0.99)
+    assert reached > 1
+    found = explain_by_folds(seen, G, L, SIDE, heads, outer=outer, max_folds=2,
+                             budget=reached)
+    assert found and len(found[0].folds) == 2
+    assert explain_by_folds(seen, G, L, SIDE, heads, outer=outer, max_folds=2,
+                            budget=reached - 1) == ()
+
+
 def test_a_fold_line_hidden_behind_the_flap_in_front_is_found_from_its_flap_s_side():
     # two folds through G, both flaps in front: the second flap hides the first fold
     # line, and the chain seen at G is the side the first fold turned over
@@ -316,7 +346,7 @@ def test_the_picture_draws_the_creases_on_the_unfolded_towel():
 
 @pytest.mark.parametrize("way", [(True, True), (True, False), (False, True)])
 def test_every_chain_seen_at_g_leaves_along_a_ray_the_folds_leave(way):
-    from garment_perception.towel.synthesis import _rays_at_g
+    from garment_perception.towel.synthesis import _leave_rays_along
 
     R = unfolded_rectangle(G, L, SIDE)
     lines = [R[1] + 0.6 * (R[2] - R[1]) - G, R[3] + 0.7 * (R[2] - R[3]) - G]
@@ -326,15 +356,15 @@ def test_every_chain_seen_at_g_leaves_along_a_ray_the_folds_leave(way):
     heads, _ = _chains_at_g(_seen(stack, R))
     sides = [np.arctan2(*(R[k] - G)[::-1]) for k in (1, 3)]
     angles = [np.arctan2(*d[::-1]) for d in lines]
-
-    def worst(folds):  # the largest angle from a chain seen to the nearest ray
-        rays = _rays_at_g(sides, folds, L - G)
-        return np.abs(np.angle(np.exp(1j * (np.array(heads)[:, None] - rays)))).min(
-            axis=1).max()
-
-    assert np.degrees(worst(angles)) < 0.01
     # the last fold 3 degrees off: its own line is seen at G, and now no ray meets it
-    assert np.degrees(worst([angles[0], angles[1] + np.radians(3.0)])) > 2.0
+    sequences = np.array([angles, [angles[0], angles[1] + np.radians(3.0)]])
+
+    def passes(tolerance):
+        return _leave_rays_along(sequences, np.array(heads), sides, L - G,
+                                 np.radians(tolerance)).tolist()
+
+    assert passes(0.01) == [True, False] and passes(2.0) == [True, False]
+    assert passes(90.0) == [True, True]
 
 
 def test_foldings_that_tie_and_name_the_chains_differently_are_reported():

@@ -10,8 +10,10 @@ wide around one, in a single interval.
 import numpy as np
 from numba import njit
 
-__all__ = ["agreement_kernel", "hidden_stretches_kernel", "near_distances_kernel",
-           "shoelace_kernel", "shown_agreement_kernel", "split_convex_kernel"]
+__all__ = ["agreement_kernel", "fold_stack_kernel", "hidden_stretches_kernel",
+           "near_distances_kernel", "overlap_rows_kernel", "reversed_stack_kernel",
+           "row_crossings_kernel", "shoelace_kernel", "shown_agreement_kernel",
+           "split_convex_kernel"]
 
 
 @njit(cache=True)
@@ -65,6 +67,78 @@ def split_convex_kernel(corners, point, normal):
             n_plus += 1
             n_minus += 1
     return plus[:n_plus].copy(), minus[:n_minus].copy()
+
+
+@njit(cache=True)
+def fold_stack_kernel(xy, starts, maps, point, direction, keep, to_front, min_area):
+    """Fold a stack of convex layers along a line, the side holding ``keep`` staying.
+
+    The stack is ``xy`` (V, 2) with layer ``k`` at ``xy[starts[k]:starts[k + 1]]`` and
+    its affine map ``maps[k]`` (3, 3); ``direction`` is a unit vector. Every layer is
+    cut by the line; the parts on ``keep``'s side stay, the others are turned over
+    (reflected across the line, their order reversed) and laid in front of the rest
+    or behind it; parts of at most ``min_area`` are dropped. Returns the folded
+    ``(xy, starts, maps)``, or empty arrays if the line leaves either side empty. O(V).
+    """
+    n = starts.shape[0] - 1
+    normal = np.array([-direction[1], direction[0]])
+    if normal[0] * (keep[0] - point[0]) + normal[1] * (keep[1] - point[1]) < 0.0:
+        normal = -normal
+    # the reflection across the line: x -> M x + t
+    u, v = direction[0], direction[1]
+    m00, m01, m11 = 2 * u * u - 1, 2 * u * v, 2 * v * v - 1
+    t0 = point[0] - m00 * point[0] - m01 * point[1]
+    t1 = point[1] - m01 * point[0] - m11 * point[1]
+    R = np.array([[m00, m01, t0], [m01, m11, t1], [0.0, 0.0, 1.0]])
+    size = xy.shape[0] + 4 * n
+    out_xy = np.empty((size, 2))
+    out_starts = np.zeros(2 * n + 1, dtype=np.int64)
+    out_maps = np.empty((2 * n, 3, 3))
+    count = 0
+    used = 0
+    kept = 0
+    # the flap first when it goes in front: stay's parts front to back, flap's back to front
+    for half in range(2):
+        flap = (half == 0) == to_front
+        for r in range(n):
+            k = n - 1 - r if flap else r
+            part = split_convex_kernel(xy[starts[k]:starts[k + 1]], point, normal)[
+                1 if flap else 0]
+            m = part.shape[0]
+            if m < 3 or 0.5 * abs(shoelace_kernel(part)) <= min_area:
+                continue
+            if flap:
+                for i in range(m):
+                    x, y = part[i, 0], part[i, 1]
+                    out_xy[used + i, 0] = m00 * x + m01 * y + t0
+                    out_xy[used + i, 1] = m01 * x + m11 * y + t1
+                out_maps[count] = R @ maps[k]
+            else:
+                out_xy[used:used + m] = part
+                out_maps[count] = maps[k]
+                kept += 1
+            used += m
+            count += 1
+            out_starts[count] = used
+    if kept == 0 or kept == count:
+        return np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros((0, 3, 3))
+    return out_xy[:used].copy(), out_starts[:count + 1].copy(), out_maps[:count].copy()
+
+
+@njit(cache=True)
+def reversed_stack_kernel(xy, starts):
+    """Return a stack's layers in reverse order: ``(xy, starts)`` as given. O(V)."""
+    n = starts.shape[0] - 1
+    out = np.empty_like(xy)
+    out_starts = np.zeros(n + 1, dtype=np.int64)
+    at = 0
+    for r in range(n):
+        k = n - 1 - r
+        m = starts[k + 1] - starts[k]
+        out[at:at + m] = xy[starts[k]:starts[k + 1]]
+        at += m
+        out_starts[r + 1] = at
+    return out, out_starts
 
 
 @njit(cache=True)
@@ -271,3 +345,105 @@ def shown_agreement_kernel(xy, starts, hide, seen_points, seen_a, seen_b, tolera
             points[at, 1] = a[i, 1] + t * (b[i, 1] - a[i, 1])
             at += 1
     return agreement_kernel(points, a, b, seen_points, seen_a, seen_b, tolerance)
+
+
+@njit(cache=True)
+def row_crossings_kernel(xy, ring_starts, first_row, n_rows):
+    """Where each pixel row's centre line crosses a polygon's rings, sorted along it.
+
+    Row ``r`` is the line ``y = first_row + r + 0.5``; the rings are
+    ``xy[ring_starts[i]:ring_starts[i + 1]]`` (not closed). Returns ``(xs, offsets)``:
+    row ``r``'s crossings are ``xs[offsets[r]:offsets[r + 1]]``, so that pairs of them
+    bound the polygon's inside (even-odd). O(E n_rows) for E sides.
+    """
+    counts = np.zeros(n_rows, dtype=np.int64)
+    for filling in (False, True):
+        if filling:
+            offsets = np.zeros(n_rows + 1, dtype=np.int64)
+            offsets[1:] = np.cumsum(counts)
+            xs = np.empty(offsets[-1])
+            fill = offsets[:n_rows].copy()
+        else:  # the first pass counts the crossings
+            offsets = np.zeros(1, dtype=np.int64)
+            xs = np.empty(0)
+            fill = np.zeros(1, dtype=np.int64)
+        for i in range(ring_starts.shape[0] - 1):
+            s, e = ring_starts[i], ring_starts[i + 1]
+            for j in range(s, e):
+                a = xy[j]
+                b = xy[s + (j - s + 1) % (e - s)]
+                # the rows whose centre lies in [low y, high y) of the side
+                r_lo = max(int(np.ceil(min(a[1], b[1]) - 0.5)) - first_row, 0)
+                r_hi = min(int(np.ceil(max(a[1], b[1]) - 0.5)) - first_row, n_rows)
+                for r in range(r_lo, r_hi):
+                    if filling:
+                        y = first_row + r + 0.5
+                        xs[fill[r]] = a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+                        fill[r] += 1
+                    else:
+                        counts[r] += 1
+    for r in range(n_rows):
+        xs[offsets[r]:offsets[r + 1]] = np.sort(xs[offsets[r]:offsets[r + 1]])
+    return xs, offsets
+
+
+@njit(cache=True)
+def overlap_rows_kernel(xy, starts, outline_xs, outline_offsets, first_row):
+    """Estimate the area of a stack's union and of its overlap with an outline, by rows.
+
+    The stack is ``xy`` and ``starts`` (each layer convex); the outline is given by
+    its :func:`row_crossings_kernel` from ``first_row``. Each pixel row's centre line
+    crosses every layer in one interval; their union's length, and its overlap with
+    the outline's intervals, summed over the rows are the areas (the midpoint rule:
+    off only by the rows that hold a corner). Returns ``(union, overlap)``.
+    O(n_rows (P V + P log P + C)) for P layers of V corners and C crossings a row.
+    """
+    n = starts.shape[0] - 1
+    n_rows = outline_offsets.shape[0] - 1
+    top = np.full(n, np.inf)
+    bottom = np.full(n, -np.inf)
+    for k in range(n):
+        for j in range(starts[k], starts[k + 1]):
+            top[k], bottom[k] = min(top[k], xy[j, 1]), max(bottom[k], xy[j, 1])
+    lo = np.empty(n)
+    hi = np.empty(n)
+    union = 0.0
+    overlap = 0.0
+    for row in range(int(np.ceil(top.min() - 0.5)), int(np.ceil(bottom.max() - 0.5))):
+        y = row + 0.5
+        m = 0
+        for k in range(n):
+            if y < top[k] or y >= bottom[k]:
+                continue
+            s, e = starts[k], starts[k + 1]
+            x_lo, x_hi = np.inf, -np.inf
+            for j in range(s, e):
+                a = xy[j]
+                b = xy[s + (j - s + 1) % (e - s)]
+                if (a[1] <= y < b[1]) or (b[1] <= y < a[1]):
+                    x = a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+                    x_lo, x_hi = min(x_lo, x), max(x_hi, x)
+            if x_lo < x_hi:  # insertion sort by the interval's start (a few layers)
+                i = m
+                while i > 0 and lo[i - 1] > x_lo:
+                    lo[i], hi[i] = lo[i - 1], hi[i - 1]
+                    i -= 1
+                lo[i], hi[i] = x_lo, x_hi
+                m += 1
+        if m == 0:
+            continue
+        r = row - first_row
+        inside = r >= 0 and r < n_rows
+        c0 = outline_offsets[r] if inside else 0
+        c1 = outline_offsets[r + 1] if inside else 0
+        i = 0
+        while i < m:  # each merged run of intervals [run_lo, run_hi]
+            run_lo, run_hi = lo[i], hi[i]
+            i += 1
+            while i < m and lo[i] <= run_hi:
+                run_hi = max(run_hi, hi[i])
+                i += 1
+            union += run_hi - run_lo
+            for c in range(c0, c1 - 1, 2):
+                overlap += max(0.0, min(run_hi, outline_xs[c + 1]) - max(run_lo, outline_xs[c]))
+    return union, overlap

@@ -31,6 +31,7 @@ side of.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from dataclasses import dataclass
@@ -40,11 +41,13 @@ import shapely
 
 from garment_perception.towel._folds_nb import (
     agreement_kernel,
+    fold_stack_kernel,
     hidden_stretches_kernel,
     near_distances_kernel,
-    shoelace_kernel,
+    overlap_rows_kernel,
+    reversed_stack_kernel,
+    row_crossings_kernel,
     shown_agreement_kernel,
-    split_convex_kernel,
 )
 
 __all__ = [
@@ -179,17 +182,46 @@ def _corners(polygon) -> np.ndarray:
     return np.ascontiguousarray(polygon, dtype=np.float64)
 
 
-def _reflection(point: np.ndarray, direction: np.ndarray) -> np.ndarray:
-    """Return the 3 x 3 reflection across the line through ``point`` along unit ``direction``."""
-    (x, y), (u, v) = point, direction
-    a, b, c = 2 * u * u - 1, 2 * u * v, 2 * v * v - 1
-    return np.array([[a, b, x - a * x - b * y], [b, c, y - b * x - c * y], [0.0, 0.0, 1.0]])
-
-
 def _area(geometry) -> shapely.Geometry:
     """Return the polygons of an overlay's result (snap-rounding can leave slivers as lines)."""
     return shapely.multipolygons([q for q in shapely.get_parts(geometry)
                                   if isinstance(q, shapely.Polygon)])
+
+
+class _OutlineGate:
+    """Whether a stack's outline overlaps a polygon well (intersection over union).
+
+    Estimated by pixel rows (:func:`~._folds_nb.overlap_rows_kernel`, within 5e-4 of
+    the overlay's value on random convex layers); only an estimate within
+    ``margin`` of the threshold is settled by GEOS. O(rows P V) a stack.
+    """
+
+    def __init__(self, polygon, threshold: float, margin: float = 3e-3):
+        self.polygon, self.threshold, self.margin = polygon, threshold, margin
+        rings = [shapely.get_coordinates(r)[:-1] for r in shapely.get_rings(
+            shapely.get_parts(polygon))]
+        xy = np.ascontiguousarray(np.concatenate(rings)) if rings else np.zeros((0, 2))
+        ring_starts = np.zeros(len(rings) + 1, dtype=np.int64)
+        np.cumsum([len(r) for r in rings], out=ring_starts[1:])
+        x0, y0, x1, y1 = polygon.bounds
+        self.first_row = int(np.floor(y0)) - 1
+        self.xs, self.offsets = row_crossings_kernel(xy, ring_starts, self.first_row,
+                                                     int(np.ceil(y1)) + 2 - self.first_row)
+        inside = self.xs[1::2].sum() - self.xs[::2].sum()  # each row's pairs, summed
+        self.area = float(inside)
+
+    def passes(self, xy: np.ndarray, starts: np.ndarray) -> bool:
+        union, both = overlap_rows_kernel(xy, starts, self.xs, self.offsets,
+                                          self.first_row)
+        iou = both / max(union + self.area - both, 1e-12)
+        if abs(iou - self.threshold) > self.margin:
+            return bool(iou >= self.threshold)
+        layers = shapely.polygons(shapely.linearrings(
+            xy, indices=np.repeat(np.arange(len(starts) - 1), np.diff(starts))))
+        union = _area(shapely.union_all(layers, grid_size=_GRID))
+        both = _overlap_area(union, self.polygon)
+        return bool(both >= self.threshold * (shapely.area(union)
+                                              + shapely.area(self.polygon) - both))
 
 
 def _overlap_area(a, b) -> float:
@@ -245,22 +277,37 @@ def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> li
     >>> fold_stack(square, (20, 0), (0, 1), keep_xy=(0, 0), to_front=True) is None
     True
     """
-    p = np.asarray(point, dtype=np.float64)
+    folded = _fold(_as_stack(pieces), point, direction, keep_xy, to_front)
+    return None if folded is None else _as_pieces(folded)
+
+
+def _as_stack(pieces) -> tuple:
+    """Return layers as one stack of arrays: ``(xy, starts, maps)``.
+
+    ``xy`` (V, 2) holds the layers' corners one after the other, layer ``k`` at
+    ``xy[starts[k]:starts[k + 1]]``; ``maps`` (P, 3, 3) their affine maps.
+    """
+    corners = [_corners(p) for p, _ in pieces]
+    starts = np.zeros(len(corners) + 1, dtype=np.int64)
+    np.cumsum([len(c) for c in corners], out=starts[1:])
+    xy = np.ascontiguousarray(np.concatenate(corners)) if corners else np.zeros((0, 2))
+    return xy, starts, np.array([A for _, A in pieces]).reshape(-1, 3, 3)
+
+
+def _as_pieces(stack: tuple) -> list:
+    """Return a stack of arrays (:func:`_as_stack`) as a list of ``(corners, map)``."""
+    xy, starts, maps = stack
+    return [(xy[starts[k]:starts[k + 1]], maps[k]) for k in range(len(maps))]
+
+
+def _fold(stack: tuple, point, direction, keep_xy, to_front: bool) -> tuple | None:
+    """:func:`fold_stack` on a stack of arrays (:func:`_as_stack`)."""
     d = np.asarray(direction, dtype=np.float64)
-    d = d / np.hypot(*d)
-    n = np.array([-d[1], d[0]])
-    n = n * (np.sign(n @ (np.asarray(keep_xy, dtype=np.float64) - p)) or 1.0)
-    stays, flaps = [], []
-    for polygon, A in pieces:
-        for part, out in zip(split_convex_kernel(_corners(polygon), p, n), (stays, flaps),
-                             strict=True):
-            if len(part) >= 3 and 0.5 * abs(shoelace_kernel(part)) > _MIN_AREA:
-                out.append((part, A))
-    if not stays or not flaps:
-        return None
-    R = _reflection(p, d)
-    turned = [(q @ R[:2, :2].T + R[:2, 2], R @ A) for q, A in flaps[::-1]]
-    return turned + stays if to_front else stays + turned
+    folded = fold_stack_kernel(*stack, np.asarray(point, dtype=np.float64),
+                               d / math.hypot(d[0], d[1]),
+                               np.asarray(keep_xy, dtype=np.float64), bool(to_front),
+                               _MIN_AREA)
+    return folded if len(folded[2]) else None
 
 
 def _sides_of(a: np.ndarray, b: np.ndarray, rectangle: np.ndarray,
@@ -306,12 +353,12 @@ def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) ->
     """
     if not len(pieces):
         return []
-    xy, starts = _stacked(pieces)
+    xy, starts, maps = _as_stack(pieces)
     side, t0, t1 = hidden_stretches_kernel(xy, starts, float(tolerance), 1e-3)
     layer = np.searchsorted(starts, side, side="right") - 1
     a = xy[side]
     b = xy[np.where(side + 1 == starts[layer + 1], starts[layer], side + 1)]
-    back = np.linalg.inv(np.array([A for _, A in pieces]))[layer]
+    back = np.linalg.inv(maps)[layer]
     flat = np.einsum("nij,nsj->nsi", back[:, :2, :2], np.stack([a, b], axis=1)) \
         + back[:, None, :2, 2]
     # unfolded, a hem lies on its side to rounding: a fold line a hair's breadth from
@@ -320,14 +367,6 @@ def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) ->
     d = b - a
     lines = shapely.linestrings(np.stack([a + t0[:, None] * d, a + t1[:, None] * d], axis=1))
     return list(zip(lines, labels.tolist(), strict=True))
-
-
-def _stacked(pieces) -> tuple:
-    """Return the layers' corners one after the other (V, 2) and where each starts (P + 1,)."""
-    corners = [_corners(p) for p, _ in pieces]
-    starts = np.zeros(len(corners) + 1, dtype=np.int64)
-    np.cumsum([len(c) for c in corners], out=starts[1:])
-    return np.ascontiguousarray(np.concatenate(corners)), starts
 
 
 def _sample(lines, step: float) -> np.ndarray:
@@ -440,32 +479,21 @@ def _turned_back(heading: float, later: tuple, lowest: np.ndarray) -> set:
     return {_wrap(h) for h in now}
 
 
-def _rays_at_g(sides: tuple, angles: tuple, lowest: np.ndarray) -> np.ndarray:
-    """Return the headings of every border that can leave G after folds through G.
-
-    The towel's two sides leave G; each fold turns the rays on its flap's side over
-    its line and adds the line, both ways (which way lies on cloth is not followed, so
-    some rays may have no border along them). O(f^2) for f folds.
-    """
-    rays = list(sides)
-    for fold in angles:
-        keep = _left_of(fold, lowest)
-        rays = [2 * fold - r if math.sin(r - fold) * keep < -1e-9 else r
-                for r in rays] + [fold, fold + math.pi]
-    return np.asarray(rays)
-
-
 def _distinct(angles, used: tuple, within: float = math.radians(0.2)) -> list:
-    """Angles apart from each other and from the lines ``used`` (as lines, mod pi)."""
-    out, tau = [], 2 * math.pi
+    """Angles apart from each other and from the lines ``used`` (as lines, mod pi).
 
-    def apart(a, b):  # |a - b| as lines, doubled: (2 (a - b)) mod 2 pi, folded
-        d = (2 * (a - b)) % tau
-        return min(d, tau - d) > 2 * within
-
+    The angles are taken in increasing order, each kept unless a line kept or used
+    lies within ``within`` of it. O(n log n) (the nearest line kept is a neighbour
+    in the order of the lines' angles mod pi).
+    """
+    out, lines = [], sorted(b % math.pi for b in used)
     for a in sorted(angles):
-        if all(apart(a, b) for b in (*out, *used)):
-            out.append(a)
+        m, i = a % math.pi, bisect.bisect_left(lines, a % math.pi)
+        if lines and any(min(abs(m - b), math.pi - abs(m - b)) <= within
+                         for b in (lines[i - 1], lines[i % len(lines)])):
+            continue
+        bisect.insort(lines, m)
+        out.append(a)
     return out
 
 
@@ -497,20 +525,44 @@ def _line_sequences(headings: np.ndarray, outer: tuple, lowest: np.ndarray,
     An earlier fold's line is a chain seen at G turned back through the later folds,
     or, where a flap in front hides it, the line that turned one of the rectangle's
     ``sides`` at G (headings) onto such a chain: the flap's hem is seen instead.
+    Yields the sequences of each number of folds from 0 to ``max_folds`` as one list;
+    each list grows the one before by an earlier fold.
     """
-    yield ()
+    yield [()]
+    level = [(a,) for a in _distinct(outer, ())]  # built from the last fold back
     for n in range(1, max_folds + 1):
-        partial = [(a,) for a in _distinct(outer, ())]  # built from the last fold back
-        for _ in range(n - 1):
+        if n > 1:
             grown = []
-            for later in partial:
+            for later in level:
                 options = set()
                 for h in headings:
                     back = _turned_back(float(h), later, lowest)
                     options |= back | {(b + side) / 2 for b in back for side in sides}
                 grown += [(a, *later) for a in _distinct(options, later)]
-            partial = grown
-        yield from partial
+            level = grown
+        yield level
+
+
+def _leave_rays_along(sequences: np.ndarray, headings: np.ndarray, sides: tuple,
+                      lowest: np.ndarray, tolerance: float) -> np.ndarray:
+    """Whether each sequence of folds through G leaves a ray along every heading.
+
+    The towel's two ``sides`` leave G; each fold turns the rays on its flap's side
+    over its line and adds the line, both ways (which way lies on cloth is not
+    followed, so some rays may have no border along them). A sequence passes when
+    each of ``headings`` lies within ``tolerance`` (radians) of one of its rays.
+    ``sequences`` (N, f) angles, in folding order; returns (N,) bool.
+    O(N f (f + k)) for k headings.
+    """
+    n, f = sequences.shape
+    rays = np.tile(np.asarray(sides, dtype=np.float64), (n, 1))
+    for i in range(f):
+        fold = sequences[:, i:i + 1]
+        keep = np.cos(fold) * lowest[1] - np.sin(fold) * lowest[0]
+        rays = np.where(np.sin(rays - fold) * keep < -1e-9, 2 * fold - rays, rays)
+        rays = np.hstack([rays, fold, fold + np.pi])
+    off = np.angle(np.exp(1j * (headings[None, :, None] - rays[:, None, :])))
+    return np.abs(off).min(axis=2).max(axis=1, initial=0.0) <= tolerance
 
 
 def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
@@ -537,7 +589,8 @@ def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
 def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
              max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97,
              at_least: float = 0.0, hidden_folds: bool = False,
-             ray_tolerance: float = np.radians(2.0), outline=None):
+             ray_tolerance: float = np.radians(2.0), outline=None,
+             budget: int | None = None):
     """Fold the unfolded towel every way the chains at G allow, and score each folding.
 
     Parameters
@@ -577,6 +630,10 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
         by default the faces the edges seen close, gaps of 2 px closed. Near ``G`` the
         edges of a depth image often stop short of each other (they converge closer
         than the image resolves), which leaves those faces open.
+    budget : int, optional
+        The most sequences of fold lines folded (those the ray test passes, each also
+        followed by a lower fold counted apart); the search stops there, the sequences
+        with the fewest folds tried. By default every one is.
 
     Yields
     ------
@@ -603,63 +660,67 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     # the gate below compares areas: the half-pixel steps of a traced mask's outline
     # change its area by a few square pixels in a hundred thousand, and cost the
     # overlay most of its time
-    gate = outline.simplify(0.5)
-    gate_area = shapely.area(gate)
-    start = [(rectangle, np.eye(3))]
+    gate = _OutlineGate(outline.simplify(0.5), outline_iou)
+    start = _as_stack([(rectangle, np.eye(3))])
     seen_points = _sample(seen, 2.0)  # border_agreement's own samples
     seen_segments = _segments(seen)
     seen_a, seen_b = seen_segments[:, 0].copy(), seen_segments[:, 1].copy()
     lowers = _lower_lines(outline, seen, G, L, tolerance)
     stacks = {(): start}  # the folded stack after each sequence of (line, way) tried
 
-    def fold(lines, fronts):
+    def fold(lines, names, fronts):
         key = ()
-        for (p, d), front in zip(lines, fronts, strict=True):
-            last, key = key, (*key, (*p, *d, front))
+        for (p, d), name, front in zip(lines, names, fronts, strict=True):
+            last, key = key, (*key, name, front)
             if key not in stacks:  # sequences share their first folds: fold those once
-                keep = L if np.hypot(*(p - G)) < 1e-9 else G
-                stacks[key] = fold_stack(stacks[last], p, d, keep_xy=keep, to_front=front)
+                stacks[key] = _fold(stacks[last], p, d, G if name[0] == "lower" else L,
+                                    front)
             if stacks[key] is None:
                 return None
         return stacks[key]
 
     sides = tuple(float(np.arctan2(*(rectangle[k] - G)[::-1])) for k in (1, 3))
     headings = np.asarray(headings, float)
-    for angles in _line_sequences(headings, tuple(outer), L - G, max_folds,
-                                  sides if hidden_folds else ()):
+    for level in _line_sequences(headings, tuple(outer), L - G, max_folds,
+                                 sides if hidden_folds else ()):
+        if not level:
+            continue
         # every chain seen at G runs along a border leaving G: a sequence that leaves
         # none along one cannot show it, and is not folded (the costly part)
-        off = np.angle(np.exp(1j * (headings[:, None] - _rays_at_g(sides, angles, L - G))))
-        if headings.size and np.abs(off).min(axis=1).max() > ray_tolerance:
-            continue
-        through_g = [(G, _unit(a)) for a in angles]
-        for lines in (through_g, *([*through_g, last] for last in lowers)):
-            shape = fold(lines, [True] * len(lines))  # the outline is the same either way
-            if shape is None:
-                continue
-            # the flap order moves the layers, not their borders: the share of the
-            # edges seen that lie on some border caps the agreement of every order
-            xy, starts = _stacked(shape)
-            after = np.arange(1, len(xy) + 1)
-            after[starts[1:] - 1] = starts[:-1]
-            on = float(np.mean(near_distances_kernel(seen_points, xy, xy[after], tolerance)
-                               <= tolerance))
-            if 2 * on / (1 + on) < at_least:
-                continue
-            union = _area(shapely.union_all([shapely.Polygon(q) for q, _ in shape],
-                                            grid_size=_GRID))
-            both = _overlap_area(union, gate)
-            if both < outline_iou * (shapely.area(union) + gate_area - both):
-                continue
-            for fronts in itertools.product((True, False), repeat=len(lines)):
-                stack = fold(lines, fronts)
-                for turned in (False, True):
-                    pieces = tuple(stack[::-1] if turned else stack)
-                    score, residual = shown_agreement_kernel(
-                        *_stacked(pieces), 0.5, seen_points, seen_a, seen_b, tolerance,
-                        2.0)
-                    yield FoldExplanation(rectangle, tuple(lines), fronts, turned, pieces,
-                                          score, residual)
+        passed = _leave_rays_along(np.array(level, dtype=np.float64).reshape(
+            len(level), -1), headings, sides, L - G, ray_tolerance)
+        for angles in itertools.compress(level, passed):
+            through_g = [(G, _unit(a)) for a in angles]
+            at_g = [("through G", a) for a in angles]  # each line's name, for the cache
+            for lines, names in ((through_g, at_g), *(([*through_g, last], [*at_g, (
+                    "lower", i)]) for i, last in enumerate(lowers))):
+                if budget is not None:
+                    if budget <= 0:
+                        return
+                    budget -= 1
+                shape = fold(lines, names, [True] * len(lines))  # the same outline either way
+                if shape is None:
+                    continue
+                # the flap order moves the layers, not their borders: the share of the
+                # edges seen that lie on some border caps the agreement of every order
+                xy, starts, _ = shape
+                after = np.arange(1, len(xy) + 1)
+                after[starts[1:] - 1] = starts[:-1]
+                on = float(np.mean(near_distances_kernel(seen_points, xy, xy[after],
+                                                         tolerance) <= tolerance))
+                if 2 * on / (1 + on) < at_least or not gate.passes(xy, starts):
+                    continue
+                for fronts in itertools.product((True, False), repeat=len(lines)):
+                    xy, starts, maps = fold(lines, names, fronts)
+                    for turned in (False, True):
+                        if turned:
+                            xy, starts = reversed_stack_kernel(xy, starts)
+                            maps = maps[::-1]
+                        score, residual = shown_agreement_kernel(
+                            xy, starts, 0.5, seen_points, seen_a, seen_b, tolerance, 2.0)
+                        yield FoldExplanation(rectangle, tuple(lines), fronts, turned,
+                                              tuple(_as_pieces((xy, starts, maps))),
+                                              score, residual)
 
 
 def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *,
@@ -685,8 +746,9 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
         to the least are kept (borders laid closer on the edges seen explain them
         better, where the edges are known that well).
     **options
-        ``max_folds``, ``tolerance``, ``outline_iou`` and ``outline`` of
-        :func:`foldings`.
+        ``max_folds``, ``tolerance``, ``outline_iou``, ``outline`` and ``budget`` of
+        :func:`foldings` (the budget is each search's: the second may fold as many
+        sequences again).
 
     Returns
     -------

@@ -213,6 +213,9 @@ class TopologyParameters:
     fold_model_folds : int, default 3
         The most folds through G the search tries (the search grows as ``4^f k^f`` for
         ``k`` chains at G).
+    fold_model_budget : int or None, default None
+        The most sequences of fold lines the search folds, each of its two searches
+        (:func:`~garment_perception.towel.synthesis.foldings`); None: every one.
     fold_model : bool, default True
         Whether to search for a folding at all; without it the rules and indicators
         decide alone, as in the report.
@@ -236,6 +239,7 @@ class TopologyParameters:
     bend: float = 0.01
     fold_model_agreement: float = 0.98
     fold_model_folds: int = 3
+    fold_model_budget: int | None = None
     fold_model: bool = True
 
 
@@ -456,7 +460,8 @@ def _search_folds(g: EdgeGraph, chains_g: tuple, chains_l: tuple, p: TopologyPar
         return explain_by_folds([shapely.LineString(e.polyline) for e in g.edges], G, L,
                                 side.heading, heads, outer=outer,
                                 agreement=p.fold_model_agreement,
-                                max_folds=p.fold_model_folds, outline=outline)
+                                max_folds=p.fold_model_folds, outline=outline,
+                                budget=p.fold_model_budget)
     except shapely.errors.GEOSException:  # an overlay GEOS cannot node: no folding is
         return ()  # read, and the rules and indicators decide alone
 
