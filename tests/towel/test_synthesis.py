@@ -146,6 +146,35 @@ def test_the_visible_borders_are_those_an_overlay_of_the_layers_leaves(seed):
         assert shapely.difference(expected, found.buffer(1e-6)).length < 1e-3
 
 
+def test_the_outline_gate_decides_as_an_overlay_of_the_layers_does():
+    # the gate estimates the overlap by pixel rows and asks GEOS only near its
+    # threshold: on random convex layers against a ragged outline it decides as the
+    # overlay does, and its estimate lies within the margin it trusts
+    from garment_perception.towel._folds_nb import overlap_rows_kernel
+    from garment_perception.towel.synthesis import _as_stack, _OutlineGate
+
+    rng = np.random.default_rng(5)
+    t = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    r = 120 + 10 * np.sin(5 * t) + rng.normal(0, 0.5, t.size)
+    outline = shapely.Polygon(np.c_[320 + r * np.cos(t), 240 + r * np.sin(t)]).buffer(0)
+    for trial in range(60):
+        pieces = [np.asarray(shapely.convex_hull(shapely.multipoints(
+            rng.uniform(200, 440, 2) + rng.normal(0, 60, (8, 2)))).exterior.coords)[:-1]
+            for _ in range(rng.integers(1, 6))]
+        pieces.append(np.asarray(outline.simplify(2).convex_hull.exterior.coords)[:-1])
+        union = shapely.union_all([shapely.Polygon(p) for p in pieces])
+        both = shapely.intersection(union, outline).area
+        iou = both / (union.area + outline.area - both)
+        xy, starts, _ = _as_stack([(p, np.eye(3)) for p in pieces])
+        for threshold in (iou - 0.01, iou - 1e-4, iou + 1e-4, iou + 0.01):
+            gate = _OutlineGate(outline, threshold)
+            assert gate.passes(xy, starts) == (iou >= threshold)
+        estimate_union, estimate_both = overlap_rows_kernel(xy, starts, gate.xs,
+                                                            gate.offsets, gate.first_row)
+        estimate = estimate_both / (estimate_union + gate.area - estimate_both)
+        assert abs(estimate - iou) < gate.margin / 3
+
+
 def test_an_outline_no_folding_of_the_rectangle_gives_is_not_explained():
     # a triangle G-A-L: half the towel missing with no fold line to show for it
     R = unfolded_rectangle(G, L, SIDE)

@@ -10,10 +10,20 @@ wide around one, in a single interval.
 import numpy as np
 from numba import njit
 
-__all__ = ["agreement_kernel", "fold_stack_kernel", "hidden_stretches_kernel",
-           "near_distances_kernel", "overlap_rows_kernel", "reversed_stack_kernel",
-           "row_crossings_kernel", "shoelace_kernel", "shown_agreement_kernel",
-           "split_convex_kernel"]
+__all__ = [
+    "agreement_kernel",
+    "border_share_kernel",
+    "fold_stack_kernel",
+    "hidden_stretches_kernel",
+    "near_distances_kernel",
+    "nearest_segments_kernel",
+    "overlap_rows_kernel",
+    "reversed_stack_kernel",
+    "row_crossings_kernel",
+    "shoelace_kernel",
+    "shown_agreement_kernel",
+    "split_convex_kernel",
+]
 
 
 @njit(cache=True)
@@ -257,6 +267,32 @@ def hidden_stretches_kernel(xy, starts, tolerance, min_length):
 
 
 @njit(cache=True)
+def nearest_segments_kernel(points, a, b):
+    """Return each point's distance from the nearest segment ``a[i]-b[i]`` and its index.
+
+    The first of equally near segments; ``(inf, -1)`` with no segments. O(m n) for m
+    points and n segments.
+    """
+    dist = np.full(points.shape[0], np.inf)
+    index = np.full(points.shape[0], -1, dtype=np.int64)
+    for p in range(points.shape[0]):
+        for i in range(a.shape[0]):
+            d = _segment_distance(points[p, 0], points[p, 1], a[i], b[i])
+            if d < dist[p]:
+                dist[p], index[p] = d, i
+    return dist, index
+
+
+@njit(cache=True)
+def _segment_distance(x, y, a, b):
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    fx, fy = x - a[0], y - a[1]
+    q = dx * dx + dy * dy
+    t = 0.0 if q == 0.0 else min(1.0, max(0.0, (fx * dx + fy * dy) / q))
+    return np.hypot(fx - t * dx, fy - t * dy)
+
+
+@njit(cache=True)
 def near_distances_kernel(points, a, b, tolerance):
     """Return each point's distance from the nearest segment ``a[i]-b[i]``, if near.
 
@@ -272,17 +308,12 @@ def near_distances_kernel(points, a, b, tolerance):
     out = np.full(points.shape[0], 2.0 * tolerance + 1.0)
     for p in range(points.shape[0]):
         x, y = points[p, 0], points[p, 1]
-        best = out[p] * out[p]
+        best = out[p]
         for i in range(n):
             if x < lo_x[i] or x > hi_x[i] or y < lo_y[i] or y > hi_y[i]:
                 continue
-            dx, dy = b[i, 0] - a[i, 0], b[i, 1] - a[i, 1]
-            fx, fy = x - a[i, 0], y - a[i, 1]
-            q = dx * dx + dy * dy
-            t = 0.0 if q == 0.0 else min(1.0, max(0.0, (fx * dx + fy * dy) / q))
-            ex, ey = fx - t * dx, fy - t * dy
-            best = min(best, ex * ex + ey * ey)
-        out[p] = np.sqrt(best)
+            best = min(best, _segment_distance(x, y, a[i], b[i]))
+        out[p] = best
     return out
 
 
@@ -447,3 +478,22 @@ def overlap_rows_kernel(xy, starts, outline_xs, outline_offsets, first_row):
             for c in range(c0, c1 - 1, 2):
                 overlap += max(0.0, min(run_hi, outline_xs[c + 1]) - max(run_lo, outline_xs[c]))
     return union, overlap
+
+
+@njit(cache=True)
+def border_share_kernel(points, xy, starts, tolerance):
+    """Return the share of ``points`` within ``tolerance`` of some layer's side.
+
+    The stack is ``xy`` and ``starts`` as in :func:`hidden_stretches_kernel`; every
+    side counts, hidden or not. O(m V) for m points.
+    """
+    a = np.empty_like(xy)
+    b = np.empty_like(xy)
+    for k in range(starts.shape[0] - 1):
+        s, e = starts[k], starts[k + 1]
+        for j in range(s, e):
+            a[j] = xy[j]
+            b[j] = xy[s + (j - s + 1) % (e - s)]
+    if points.shape[0] == 0:
+        return 0.0
+    return np.mean(near_distances_kernel(points, a, b, tolerance) <= tolerance)

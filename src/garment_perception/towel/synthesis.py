@@ -41,9 +41,10 @@ import shapely
 
 from garment_perception.towel._folds_nb import (
     agreement_kernel,
+    border_share_kernel,
     fold_stack_kernel,
     hidden_stretches_kernel,
-    near_distances_kernel,
+    nearest_segments_kernel,
     overlap_rows_kernel,
     reversed_stack_kernel,
     row_crossings_kernel,
@@ -230,11 +231,6 @@ def _overlap_area(a, b) -> float:
         return float(shapely.area(shapely.intersection(a, b)))
     except shapely.errors.GEOSException:  # edges a hair's breadth apart GEOS cannot node
         return float(shapely.area(shapely.intersection(a, b, grid_size=_GRID)))
-
-
-def _moved(polygon, A: np.ndarray):
-    """Return a shapely geometry moved by a 3 x 3 affine map."""
-    return shapely.transform(polygon, lambda xy: xy @ A[:2, :2].T + A[:2, 2])
 
 
 def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> list | None:
@@ -704,10 +700,7 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                 # the flap order moves the layers, not their borders: the share of the
                 # edges seen that lie on some border caps the agreement of every order
                 xy, starts, _ = shape
-                after = np.arange(1, len(xy) + 1)
-                after[starts[1:] - 1] = starts[:-1]
-                on = float(np.mean(near_distances_kernel(seen_points, xy, xy[after],
-                                                         tolerance) <= tolerance))
+                on = border_share_kernel(seen_points, xy, starts, tolerance)
                 if 2 * on / (1 + on) < at_least or not gate.passes(xy, starts):
                     continue
                 for fronts in itertools.product((True, False), repeat=len(lines)):
@@ -832,21 +825,22 @@ def border_labels(explanation: FoldExplanation, polylines, *, tolerance: float =
         :data:`FOLD_LINE`), None when fewer than half of them lie on a border.
     """
     borders = explanation.borders()
-    lines = shapely.multilinestrings([s for s, _ in borders]) if borders else None
-    labels = np.array([k for _, k in borders])
-    tree = shapely.STRtree([s for s, _ in borders])
+    segments = _segments([line for line, _ in borders])
+    labels = np.repeat([k for _, k in borders], [len(shapely.get_coordinates(line)) - 1
+                                                 for line, _ in borders])
     out = []
     for xy in polylines:
-        pts = shapely.points(_sample([shapely.LineString(xy)], step))
-        if lines is None:
+        if not len(segments):
             out.append(None)
             continue
-        near = shapely.distance(pts, lines) <= tolerance
+        d, nearest = nearest_segments_kernel(
+            _sample([shapely.LineString(xy)], step), segments[:, 0].copy(),
+            segments[:, 1].copy())
+        near = d <= tolerance
         if near.mean() < 0.5:
             out.append(None)
             continue
-        nearest = tree.nearest(pts[near])
-        values, counts = np.unique(labels[nearest], return_counts=True)
+        values, counts = np.unique(labels[nearest[near]], return_counts=True)
         out.append(int(values[np.argmax(counts)]))
     return out
 
@@ -868,21 +862,21 @@ def layer_halves(explanation: FoldExplanation, polygons, *, overlap: float = 0.5
     """
     G, _, L, _ = explanation.rectangle
     axis = L - G
-    shapes = [shapely.Polygon(p) for p, _ in explanation.pieces]
-    flats = [_moved(s, np.linalg.inv(A)) for s, (_, A) in zip(shapes, explanation.pieces,
-                                                                strict=True)]
-    holding = [k for k, f in enumerate(flats) if f.buffer(1e-3).covers(shapely.Point(L))]
+    shapes = np.array([shapely.Polygon(p) for p, _ in explanation.pieces], dtype=object)
+    areas = shapely.area(shapes)
+    flats = np.array([shapely.Polygon((p - A[:2, 2]) @ np.linalg.inv(A[:2, :2]).T)
+                      for p, A in explanation.pieces], dtype=object)
+    holding = np.flatnonzero(shapely.distance(shapely.Point(L), flats) <= 1e-3)[:1]
     out = {}
     for i, polygon in enumerate(polygons):
         found = shapely.Polygon(polygon).buffer(0)
         if found.area <= 0:
             continue
-        iou = [shapely.area(shapely.intersection(found, s)) / shapely.area(
-            shapely.union(found, s)) for s in shapes]
-        k = int(np.argmax(iou))
-        if shapely.area(shapely.intersection(found, shapes[k])) < overlap * found.area:
+        both = shapely.area(shapely.intersection(found, shapes))
+        k = int(np.argmax(both / (found.area + areas - both)))  # intersection over union
+        if both[k] < overlap * found.area:
             continue
         c = np.asarray(flats[k].centroid.coords[0]) - G
-        out[i] = "diagonal" if k in holding[:1] else \
+        out[i] = "diagonal" if k in holding else \
             "left" if axis[0] * c[1] - axis[1] * c[0] > 0 else "right"
     return out
