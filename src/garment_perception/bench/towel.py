@@ -509,7 +509,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     -------
     dict
         ``n``, ``from_graph``, ``noisy``, ``with_kinds``, ``repeat``, ``fold_model``
-        (whether the folding search was on: ``params.fold_model``), ``topology_correct``
+        (whether the folding search was on: ``params.fold_model``), ``fold_model_folds``
+        and ``fold_model_budget`` (its depth and cap), ``topology_correct``
         (count), ``topology_rate``,
         ``topology_correct_matched`` (count, chains named by their points on a true
         edge), ``ties``,
@@ -606,6 +607,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "with_kinds": with_kinds and from_graph, "repeat": max(1, int(repeat)),
         "fold_model": params is None or params.fold_model,
         "fold_model_folds": (params or TopologyParameters()).fold_model_folds,
+        "fold_model_budget": (params or TopologyParameters()).fold_model_budget,
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
         "topology_correct_matched": sum(r["topology_correct_matched"] for r in rows),

@@ -124,6 +124,9 @@ def bench_towel(
     fold_model_folds: int = typer.Option(3, "--fold-model-folds", min=0, help="The most "
                                          "folds through the grasp point the search tries "
                                          "(fewer: a faster search)."),
+    fold_model_budget: int = typer.Option(200, "--fold-model-budget", min=0, help="The "
+                                          "most sequences of fold lines each search folds "
+                                          "(0: no cap)."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
 ):
     """Topology, corners and grasp proposals against the simulator's ground truth."""
@@ -132,7 +135,8 @@ def bench_towel(
 
     r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy, with_kinds=with_kinds,
                             repeat=repeat, params=TopologyParameters(
-                                fold_model=fold_model, fold_model_folds=fold_model_folds))
+                                fold_model=fold_model, fold_model_folds=fold_model_folds,
+                                fold_model_budget=fold_model_budget or None))
     source = ("edge graphs" + (" with hem and fold labels" if r["with_kinds"] else "")
               if from_graph else f"{'noisy' if noisy else 'exact'} depth")
     stages = ", ".join(f"{k} {v:.1f}" for k, v in r["ms_per_stage"].items() if k != "total")

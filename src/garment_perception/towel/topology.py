@@ -213,9 +213,12 @@ class TopologyParameters:
     fold_model_folds : int, default 3
         The most folds through G the search tries (the search grows as ``4^f k^f`` for
         ``k`` chains at G).
-    fold_model_budget : int or None, default None
+    fold_model_budget : int or None, default 200
         The most sequences of fold lines the search folds, each of its two searches
-        (:func:`~garment_perception.towel.synthesis.foldings`); None: every one.
+        (:func:`~garment_perception.towel.synthesis.foldings`, the fewest folds first);
+        None: every one. It bounds the slowest frames: on the layered development sets
+        (seeds 0 and 10, exact and noisy depth) 200 changed no answer, 100 and 50 lost
+        one whole configuration of 250 and 25 four (see BENCHMARKS.md).
     fold_model : bool, default True
         Whether to search for a folding at all; without it the rules and indicators
         decide alone, as in the report.
@@ -239,7 +242,7 @@ class TopologyParameters:
     bend: float = 0.01
     fold_model_agreement: float = 0.98
     fold_model_folds: int = 3
-    fold_model_budget: int | None = None
+    fold_model_budget: int | None = 200
     fold_model: bool = True
 
 
