@@ -146,6 +146,33 @@ def test_the_visible_borders_are_those_an_overlay_of_the_layers_leaves(seed):
         assert shapely.difference(expected, found.buffer(1e-6)).length < 1e-3
 
 
+def test_a_fold_through_corners_on_its_line_to_rounding_loses_nothing():
+    # a stack met on a held-out towel (three folds through G): G is a corner of every
+    # layer, twice in one, a hair's breadth off the next fold line on either side;
+    # read as crossings, those signs overran the kernel's buffer
+    from garment_perception.towel._folds_nb import fold_stack_kernel
+
+    def area(xy, starts):
+        return sum(shapely.Polygon(xy[a:b]).area for a, b in zip(starts[:-1], starts[1:],
+                                                                  strict=True))
+
+    xy = np.array([[320.00000000000006, 40.0], [384.71884285277963, 271.17192110531954],
+                   [234.85386474228727, 343.4849694788643],
+                   [320.00000000000006, 40.00000000000014],
+                   [342.7409171675167, 275.2301447312222],
+                   [384.71884285277963, 271.1719211053196], [320.0, 40.00000000000006],
+                   [320.0, 40.0], [234.85386474228721, 343.48496947886423],
+                   [257.72872429198543, 378.84740457332333],
+                   [456.15886442362887, 250.48911776944027]])
+    starts = np.array([0, 3, 7, 11])
+    folded, folded_starts, maps = fold_stack_kernel(
+        xy, starts, np.repeat(np.eye(3)[None], 3, axis=0), np.array([320.0, 40.0]),
+        np.array([0.26376924704679816, 0.9645858097195734]),
+        np.array([257.72872429198543, 378.84740457332333]), True, 4.0)
+    assert len(maps) == len(folded_starts) - 1 > 3
+    assert area(folded, folded_starts) == pytest.approx(area(xy, starts), rel=1e-12)
+
+
 def test_the_outline_gate_decides_as_an_overlay_of_the_layers_does():
     # the gate estimates the overlap by pixel rows and asks GEOS only near its
     # threshold: on random convex layers against a ragged outline it decides as the
@@ -157,7 +184,7 @@ def test_the_outline_gate_decides_as_an_overlay_of_the_layers_does():
     t = np.linspace(0, 2 * np.pi, 300, endpoint=False)
     r = 120 + 10 * np.sin(5 * t) + rng.normal(0, 0.5, t.size)
     outline = shapely.Polygon(np.c_[320 + r * np.cos(t), 240 + r * np.sin(t)]).buffer(0)
-    for trial in range(60):
+    for _ in range(60):
         pieces = [np.asarray(shapely.convex_hull(shapely.multipoints(
             rng.uniform(200, 440, 2) + rng.normal(0, 60, (8, 2)))).exterior.coords)[:-1]
             for _ in range(rng.integers(1, 6))]

@@ -51,15 +51,20 @@ def split_convex_kernel(corners, point, normal):
     O(K) (Sutherland-Hodgman against one half-plane).
     """
     k = corners.shape[0]
-    plus = np.empty((k + 2, 2))
-    minus = np.empty((k + 2, 2))
+    side = np.empty(k)
+    for i in range(k):
+        s = normal[0] * (corners[i, 0] - point[0]) + normal[1] * (corners[i, 1] - point[1])
+        # a corner within rounding of the line lies on it: a fold along a crease laid
+        # before would otherwise cross the crease's rounding back and forth
+        side[i] = 0.0 if abs(s) < 1e-9 else s
+    plus = np.empty((2 * k, 2))
+    minus = np.empty((2 * k, 2))
     n_plus = 0
     n_minus = 0
     for i in range(k):
         a = corners[i]
         b = corners[(i + 1) % k]
-        sa = normal[0] * (a[0] - point[0]) + normal[1] * (a[1] - point[1])
-        sb = normal[0] * (b[0] - point[0]) + normal[1] * (b[1] - point[1])
+        sa, sb = side[i], side[(i + 1) % k]
         if sa >= 0.0:
             plus[n_plus] = a
             n_plus += 1
@@ -91,7 +96,7 @@ def fold_stack_kernel(xy, starts, maps, point, direction, keep, to_front, min_ar
     ``(xy, starts, maps)``, or empty arrays if the line leaves either side empty. O(V).
     """
     n = starts.shape[0] - 1
-    normal = np.array([-direction[1], direction[0]])
+    normal = np.array([-direction[1], direction[0]])  # unit
     if normal[0] * (keep[0] - point[0]) + normal[1] * (keep[1] - point[1]) < 0.0:
         normal = -normal
     # the reflection across the line: x -> M x + t
@@ -100,7 +105,7 @@ def fold_stack_kernel(xy, starts, maps, point, direction, keep, to_front, min_ar
     t0 = point[0] - m00 * point[0] - m01 * point[1]
     t1 = point[1] - m01 * point[0] - m11 * point[1]
     R = np.array([[m00, m01, t0], [m01, m11, t1], [0.0, 0.0, 1.0]])
-    size = xy.shape[0] + 4 * n
+    size = 4 * xy.shape[0]  # each part has at most twice its layer's corners
     out_xy = np.empty((size, 2))
     out_starts = np.zeros(2 * n + 1, dtype=np.int64)
     out_maps = np.empty((2 * n, 3, 3))
