@@ -27,6 +27,11 @@ behind) does not change the outline, so it is tried only for the foldings whose 
 matches the one seen. One fold lower down (not through ``G``, the held corner staying
 put) may come last: its line lies along an outline edge the whole towel keeps to one
 side of.
+
+Every layer of a folded rectangle is convex (a convex polygon cut by a line, and turned
+over, stays convex). The search keeps its stacks as arrays of convex polygons and
+folds, hides and compares them in compiled kernels (:mod:`._folds_nb`); the public
+functions take and give the same layers as ``(corners, map)`` pairs.
 """
 
 from __future__ import annotations
