@@ -217,8 +217,9 @@ class TopologyParameters:
         The most sequences of fold lines the search folds, each of its two searches
         (:func:`~garment_perception.towel.synthesis.foldings`, the fewest folds first);
         None: every one. It bounds the slowest frames: on the layered development sets
-        (seeds 0 and 10, exact and noisy depth) 200 changed no answer, 100 and 50 lost
-        one whole configuration of 250 and 25 four (see BENCHMARKS.md).
+        (seeds 0 and 10, 250 towels from exact and 250 from noisy depth) 200 changed no
+        answer; 100 and 50 lost one whole configuration from exact depth, 25 lost four
+        (none from noisy depth; see BENCHMARKS.md).
     fold_model : bool, default True
         Whether to search for a folding at all; without it the rules and indicators
         decide alone, as in the report.
