@@ -197,9 +197,10 @@ def _area(geometry) -> shapely.Geometry:
 class _OutlineGate:
     """Whether a stack's outline overlaps a polygon well (intersection over union).
 
-    Estimated by pixel rows (:func:`~._folds_nb.overlap_rows_kernel`, within 5e-4 of
-    the overlay's value on random convex layers); only an estimate within
-    ``margin`` of the threshold is settled by GEOS. O(rows P V) a stack.
+    Estimated by pixel rows (:func:`~._folds_nb.overlap_rows_kernel`: within 5e-4 of
+    the overlay's value on random convex layers, 1.2e-3 on the stacks of the layered
+    development towels); only an estimate within ``margin`` of the threshold is
+    settled by GEOS. O(rows P V) a stack.
     """
 
     def __init__(self, polygon, threshold: float, margin: float = 3e-3):
@@ -209,12 +210,12 @@ class _OutlineGate:
         xy = np.ascontiguousarray(np.concatenate(rings)) if rings else np.zeros((0, 2))
         ring_starts = np.zeros(len(rings) + 1, dtype=np.int64)
         np.cumsum([len(r) for r in rings], out=ring_starts[1:])
-        x0, y0, x1, y1 = polygon.bounds
-        self.first_row = int(np.floor(y0)) - 1
+        _, top, _, bottom = polygon.bounds
+        self.first_row = int(np.floor(top)) - 1
         self.xs, self.offsets = row_crossings_kernel(xy, ring_starts, self.first_row,
-                                                     int(np.ceil(y1)) + 2 - self.first_row)
-        inside = self.xs[1::2].sum() - self.xs[::2].sum()  # each row's pairs, summed
-        self.area = float(inside)
+                                                     int(np.ceil(bottom)) + 2 - self.first_row)
+        # each row's crossings pair up (in, out): the rows' inside lengths, summed
+        self.area = float(self.xs[1::2].sum() - self.xs[::2].sum())
 
     def passes(self, xy: np.ndarray, starts: np.ndarray) -> bool:
         union, both = overlap_rows_kernel(xy, starts, self.xs, self.offsets,
@@ -693,8 +694,9 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
         for angles in itertools.compress(level, passed):
             through_g = [(G, _unit(a)) for a in angles]
             at_g = [("through G", a) for a in angles]  # each line's name, for the cache
-            for lines, names in ((through_g, at_g), *(([*through_g, last], [*at_g, (
-                    "lower", i)]) for i, last in enumerate(lowers))):
+            tries = [(through_g, at_g)] + [([*through_g, lower], [*at_g, ("lower", i)])
+                                           for i, lower in enumerate(lowers)]
+            for lines, names in tries:
                 if budget is not None:
                     if budget <= 0:
                         return
