@@ -602,12 +602,13 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     cm = [100 * e for r in scored for e in r["corner_errors_m"]]
     chains = sum(r["grasp_chains"] for r in rows)
     stages = list(timings[0]) if timings else []
+    searched = params or TopologyParameters()
+    searched = params or TopologyParameters()
     return {
         "n": n, "from_graph": from_graph, "noisy": noisy and not from_graph,
         "with_kinds": with_kinds and from_graph, "repeat": max(1, int(repeat)),
-        "fold_model": params is None or params.fold_model,
-        "fold_model_folds": (params or TopologyParameters()).fold_model_folds,
-        "fold_model_budget": (params or TopologyParameters()).fold_model_budget,
+        "fold_model": searched.fold_model, "fold_model_folds": searched.fold_model_folds,
+        "fold_model_budget": searched.fold_model_budget,
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
         "topology_correct_matched": sum(r["topology_correct_matched"] for r in rows),

@@ -383,11 +383,12 @@ def _sample(lines, step: float) -> np.ndarray:
         lines[line], k / n[line], normalized=True))
 
 
-def _segments(lines) -> np.ndarray:
-    """Return the straight pieces of lines, (n, 2, 2) float64."""
+def _segments(lines) -> tuple:
+    """Return the straight pieces of lines: their first and last points, each (n, 2)."""
     out = [np.stack([xy[:-1], xy[1:]], axis=1)
            for xy in (shapely.get_coordinates(line) for line in lines) if len(xy) > 1]
-    return np.concatenate(out) if out else np.zeros((0, 2, 2))
+    pieces = np.concatenate(out) if out else np.zeros((0, 2, 2))
+    return np.ascontiguousarray(pieces[:, 0]), np.ascontiguousarray(pieces[:, 1])
 
 
 def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) -> float:
@@ -426,23 +427,8 @@ def border_agreement(shown, seen, *, tolerance: float = 2.0, step: float = 2.0) 
     """
     if not len(shown) or not len(seen):
         return 0.0
-    return _agreement(_sample(shown, step), _segments(shown), _sample(seen, step),
-                      _segments(seen), tolerance)[0]
-
-
-def _agreement(shown_points, shown_segments, seen_points, seen_segments,
-               tolerance: float) -> tuple:
-    """Return :func:`border_agreement` and the residual from sampled points and pieces.
-
-    The residual is the largest distance of a point of either set from the other set,
-    at most ``tolerance``.
-    """
-    def ends(segments):
-        return segments[:, 0].copy(), segments[:, 1].copy()
-
-    return agreement_kernel(np.ascontiguousarray(shown_points), *ends(shown_segments),
-                            np.ascontiguousarray(seen_points), *ends(seen_segments),
-                            float(tolerance))
+    return agreement_kernel(_sample(shown, step), *_segments(shown), _sample(seen, step),
+                            *_segments(seen), float(tolerance))[0]
 
 
 # --- the search ------------------------------------------------------------------------
@@ -665,8 +651,7 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     gate = _OutlineGate(outline.simplify(0.5), outline_iou)
     start = _as_stack([(rectangle, np.eye(3))])
     seen_points = _sample(seen, 2.0)  # border_agreement's own samples
-    seen_segments = _segments(seen)
-    seen_a, seen_b = seen_segments[:, 0].copy(), seen_segments[:, 1].copy()
+    seen_a, seen_b = _segments(seen)
     lowers = _lower_lines(outline, seen, G, L, tolerance)
     stacks = {(): start}  # the folded stack after each sequence of (line, way) tried
 
@@ -832,17 +817,15 @@ def border_labels(explanation: FoldExplanation, polylines, *, tolerance: float =
         :data:`FOLD_LINE`), None when fewer than half of them lie on a border.
     """
     borders = explanation.borders()
-    segments = _segments([line for line, _ in borders])
+    starts, ends = _segments([line for line, _ in borders])
     labels = np.repeat([k for _, k in borders], [len(shapely.get_coordinates(line)) - 1
                                                  for line, _ in borders])
+    if not len(starts):
+        return [None] * len(polylines)
     out = []
     for xy in polylines:
-        if not len(segments):
-            out.append(None)
-            continue
-        d, nearest = nearest_segments_kernel(
-            _sample([shapely.LineString(xy)], step), segments[:, 0].copy(),
-            segments[:, 1].copy())
+        d, nearest = nearest_segments_kernel(_sample([shapely.LineString(xy)], step),
+                                             starts, ends)
         near = d <= tolerance
         if near.mean() < 0.5:
             out.append(None)
