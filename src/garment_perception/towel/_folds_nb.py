@@ -105,39 +105,53 @@ def fold_stack_kernel(xy, starts, maps, point, direction, keep, to_front, min_ar
     t0 = point[0] - m00 * point[0] - m01 * point[1]
     t1 = point[1] - m01 * point[0] - m11 * point[1]
     R = np.array([[m00, m01, t0], [m01, m11, t1], [0.0, 0.0, 1.0]])
-    size = 4 * xy.shape[0]  # each part has at most twice its layer's corners
-    out_xy = np.empty((size, 2))
-    out_starts = np.zeros(2 * n + 1, dtype=np.int64)
-    out_maps = np.empty((2 * n, 3, 3))
-    count = 0
-    used = 0
-    kept = 0
-    # the flap first when it goes in front: stay's parts front to back, flap's back to front
-    for half in range(2):
-        flap = (half == 0) == to_front
-        for r in range(n):
-            k = n - 1 - r if flap else r
-            part = split_convex_kernel(xy[starts[k]:starts[k + 1]], point, normal)[
-                1 if flap else 0]
+    # each layer cut once: its parts kept in two stacks of their own, each part at most
+    # twice its layer's corners
+    part_xy = (np.empty((2 * xy.shape[0], 2)), np.empty((2 * xy.shape[0], 2)))
+    part_starts = (np.zeros(n + 1, dtype=np.int64), np.zeros(n + 1, dtype=np.int64))
+    part_layer = (np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64))
+    count = np.zeros(2, dtype=np.int64)
+    for k in range(n):
+        parts = split_convex_kernel(xy[starts[k]:starts[k + 1]], point, normal)
+        for which in range(2):  # 0: the part that stays, 1: the flap's
+            part = parts[which]
             m = part.shape[0]
             if m < 3 or 0.5 * abs(shoelace_kernel(part)) <= min_area:
                 continue
-            if flap:
-                for i in range(m):
-                    x, y = part[i, 0], part[i, 1]
-                    out_xy[used + i, 0] = m00 * x + m01 * y + t0
-                    out_xy[used + i, 1] = m01 * x + m11 * y + t1
-                out_maps[count] = R @ maps[k]
-            else:
-                out_xy[used:used + m] = part
-                out_maps[count] = maps[k]
-                kept += 1
-            used += m
-            count += 1
-            out_starts[count] = used
-    if kept == 0 or kept == count:
+            c, at = count[which], part_starts[which][count[which]]
+            part_xy[which][at:at + m] = part
+            part_layer[which][c] = k
+            part_starts[which][c + 1] = at + m
+            count[which] += 1
+    if count[0] == 0 or count[1] == 0:
         return np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros((0, 3, 3))
-    return out_xy[:used].copy(), out_starts[:count + 1].copy(), out_maps[:count].copy()
+    total = count[0] + count[1]
+    out_xy = np.empty((part_starts[0][count[0]] + part_starts[1][count[1]], 2))
+    out_starts = np.zeros(total + 1, dtype=np.int64)
+    out_maps = np.empty((total, 3, 3))
+    used = 0
+    # the flap first when it goes in front: the stay's parts front to back, the flap's
+    # back to front (turned over, their order reverses)
+    for half in range(2):
+        flap = (half == 0) == to_front
+        which = 1 if flap else 0
+        for r in range(count[which]):
+            q = count[which] - 1 - r if flap else r
+            s0, s1 = part_starts[which][q], part_starts[which][q + 1]
+            k = part_layer[which][q]
+            for j in range(s1 - s0):
+                x, y = part_xy[which][s0 + j, 0], part_xy[which][s0 + j, 1]
+                if flap:
+                    out_xy[used + j, 0] = m00 * x + m01 * y + t0
+                    out_xy[used + j, 1] = m01 * x + m11 * y + t1
+                else:
+                    out_xy[used + j, 0] = x
+                    out_xy[used + j, 1] = y
+            slot = (0 if half == 0 else count[1 - which]) + r
+            out_maps[slot] = R @ maps[k] if flap else maps[k]
+            used += s1 - s0
+            out_starts[slot + 1] = used
+    return out_xy, out_starts, out_maps
 
 
 @njit(cache=True)
