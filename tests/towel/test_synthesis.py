@@ -174,10 +174,10 @@ def test_a_fold_through_corners_on_its_line_to_rounding_loses_nothing():
 
 
 def test_the_outline_gate_decides_as_an_overlay_of_the_layers_does():
-    # the gate estimates the overlap by pixel rows and asks GEOS only near its
-    # threshold: on random convex layers against a ragged outline it decides as the
-    # overlay does, and its estimate lies within the margin it trusts
-    from garment_perception.towel._folds_nb import overlap_rows_kernel
+    # the gate estimates the overlap by pixel rows, near its threshold again on finer
+    # rows, and asks GEOS only nearer still: on random convex layers against a ragged
+    # outline it decides as the overlay does, and each estimate lies well within the
+    # margin it is trusted with
     from garment_perception.towel.synthesis import _as_stack, _OutlineGate
 
     rng = np.random.default_rng(5)
@@ -193,13 +193,12 @@ def test_the_outline_gate_decides_as_an_overlay_of_the_layers_does():
         both = shapely.intersection(union, outline).area
         iou = both / (union.area + outline.area - both)
         xy, starts, _ = _as_stack([(p, np.eye(3)) for p in pieces])
-        for threshold in (iou - 0.01, iou - 1e-4, iou + 1e-4, iou + 0.01):
+        for threshold in (iou - 0.01, iou - 1e-3, iou - 1e-5, iou + 1e-5, iou + 1e-3,
+                          iou + 0.01):
             gate = _OutlineGate(outline, threshold)
             assert gate.passes(xy, starts) == (iou >= threshold)
-        estimate_union, estimate_both = overlap_rows_kernel(xy, starts, gate.xs,
-                                                            gate.offsets, gate.first_row)
-        estimate = estimate_both / (estimate_union + gate.area - estimate_both)
-        assert abs(estimate - iou) < gate.margin / 3
+        for per_pixel, margin in zip((1, gate.fine), gate.margins, strict=True):
+            assert abs(gate._iou(gate._rows(per_pixel), xy, starts) - iou) < margin / 3
 
 
 def test_an_outline_no_folding_of_the_rectangle_gives_is_not_explained():
@@ -275,13 +274,16 @@ def test_the_bound_on_agreement_skips_only_foldings_that_cannot_reach_it(where, 
     def key(e):
         return (tuple(tuple(np.round(d, 6)) for _, d in e.folds), e.to_front, e.turned)
 
-    every = {key(e): e.agreement for e in foldings(seen, G, L, SIDE, heads, outer=outer,
-                                                   max_folds=2)}
-    kept = {key(e) for e in foldings(seen, G, L, SIDE, heads, outer=outer, max_folds=2,
-                                     at_least=0.98)}
-    reach = {k for k, a in every.items() if a >= 0.98}
-    assert every and reach <= kept <= set(every)
-    assert (max(every.values()) > 0.99) == bool(reach) == bool(kept)
+    every = {key(e): (e.agreement, e.residual)
+             for e in foldings(seen, G, L, SIDE, heads, outer=outer, max_folds=2)}
+    kept = {key(e): (e.agreement, e.residual)
+            for e in foldings(seen, G, L, SIDE, heads, outer=outer, max_folds=2,
+                              at_least=0.98)}
+    # a flap order is dropped as soon as its agreement is sure to fall short: the
+    # others are scored in full, as without the bound
+    reach = {k: v for k, v in every.items() if v[0] >= 0.98}
+    assert every and kept == reach
+    assert (max(a for a, _ in every.values()) > 0.99) == bool(reach)
 
 
 def test_a_budget_stops_the_search_and_what_it_stopped_short_of_is_not_found():

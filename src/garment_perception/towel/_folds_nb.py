@@ -15,10 +15,10 @@ __all__ = [
     "border_share_kernel",
     "fold_stack_kernel",
     "hidden_stretches_kernel",
+    "layer_shadows_kernel",
     "near_distances_kernel",
     "nearest_segments_kernel",
     "overlap_rows_kernel",
-    "reversed_stack_kernel",
     "row_crossings_kernel",
     "shoelace_kernel",
     "shown_agreement_kernel",
@@ -155,22 +155,6 @@ def fold_stack_kernel(xy, starts, maps, point, direction, keep, to_front, min_ar
 
 
 @njit(cache=True)
-def reversed_stack_kernel(xy, starts):
-    """Return a stack's layers in reverse order: ``(xy, starts)`` as given. O(V)."""
-    n = starts.shape[0] - 1
-    out = np.empty_like(xy)
-    out_starts = np.zeros(n + 1, dtype=np.int64)
-    at = 0
-    for r in range(n):
-        k = n - 1 - r
-        m = starts[k + 1] - starts[k]
-        out[at:at + m] = xy[starts[k]:starts[k + 1]]
-        at += m
-        out_starts[r + 1] = at
-    return out, out_starts
-
-
-@njit(cache=True)
 def _clip(lo, hi, p, q):
     """Narrow ``[lo, hi]`` to the t with ``p + q t >= 0``."""
     if q > 0.0:
@@ -183,10 +167,11 @@ def _clip(lo, hi, p, q):
 
 
 @njit(cache=True)
-def _near_interval(a, b, xy, start, stop, tolerance):
+def _near_interval(a, b, xy, start, stop, turn, tolerance):
     """Return the ``t`` in [0, 1] where ``a + t (b - a)`` lies near a convex polygon.
 
-    Near: within ``tolerance``; the polygon is ``xy[start:stop]``. The band around it
+    Near: within ``tolerance``; the polygon is ``xy[start:stop]``, its corners
+    anticlockwise (y up) when ``turn`` is 1, clockwise when -1. The band around it
     is the polygon itself, a rectangle along each side and a disk at each corner; each
     meets the line in an interval and, the band being convex, their hull is where it
     meets the band.
@@ -195,7 +180,6 @@ def _near_interval(a, b, xy, start, stop, tolerance):
     dx = b[0] - a[0]
     dy = b[1] - a[1]
     k = stop - start
-    turn = 1.0 if shoelace_kernel(xy[start:stop]) >= 0.0 else -1.0
     best_lo, best_hi = 2.0, -1.0
     lo, hi = 0.0, 1.0  # inside the polygon: on the inner side of every side's line
     for i in range(k):
@@ -240,18 +224,49 @@ def _near_interval(a, b, xy, start, stop, tolerance):
 
 
 @njit(cache=True)
-def hidden_stretches_kernel(xy, starts, tolerance, min_length):
-    """Return the stretches of the layers' sides that no layer in front comes near.
+def layer_shadows_kernel(xy, starts, tolerance):
+    """Return where each layer comes within ``tolerance`` of each other layer's sides.
 
-    ``xy`` (V, 2): the layers' corners one after the other, front to back, layer ``k``
-    being ``xy[starts[k]:starts[k + 1]]``, each a convex polygon. A side of layer ``k``
-    is hidden where it lies within ``tolerance`` of a layer ``j < k``. Returns
-    ``(side, t0, t1)``: for each visible stretch, the side it lies on (its first corner's
-    index in ``xy``) and where it starts and ends along it (0 to 1); stretches shorter
-    than ``min_length`` (and sides shorter than 1e-6) are left out. O((P V)^2) for P
-    layers of V corners.
+    ``xy`` (V, 2): the layers' corners one after the other, layer ``k`` being
+    ``xy[starts[k]:starts[k + 1]]``, each a convex polygon; the side starting at
+    corner ``i`` runs to the layer's next corner. Returns ``(V, P, 2)``: for side ``i``
+    and layer ``j``, the interval ``[lo, hi]`` of ``t`` in [0, 1] where the side lies
+    within ``tolerance`` of layer ``j`` (``lo > hi`` when it does not, and for the
+    side's own layer). In whatever order the layers are stacked, a side is hidden
+    where a layer in front of it comes near: the flap orders of one folding share
+    these. O((P V)^2) for P layers of V corners.
     """
     n_layers = starts.shape[0] - 1
+    out = np.empty((xy.shape[0], n_layers, 2))
+    out[:, :, 0] = 2.0
+    out[:, :, 1] = -1.0
+    turn = np.empty(n_layers)
+    for k in range(n_layers):
+        turn[k] = 1.0 if shoelace_kernel(xy[starts[k]:starts[k + 1]]) >= 0.0 else -1.0
+    for k in range(n_layers):
+        s, e = starts[k], starts[k + 1]
+        for i in range(s, e):
+            a = xy[i]
+            b = xy[s + (i - s + 1) % (e - s)]
+            for j in range(n_layers):
+                if j != k:
+                    out[i, j, 0], out[i, j, 1] = _near_interval(
+                        a, b, xy, starts[j], starts[j + 1], turn[j], tolerance)
+    return out
+
+
+@njit(cache=True)
+def hidden_stretches_kernel(xy, starts, order, shadows, min_length):
+    """Return the stretches of the layers' sides that no layer in front comes near.
+
+    The layers are ``xy`` and ``starts`` as in :func:`layer_shadows_kernel`, stacked
+    front to back as ``order`` lists them (indices of layers), with their
+    ``shadows``. Returns ``(side, t0, t1)``: for each visible stretch, the side it
+    lies on (its first corner's index in ``xy``) and where it starts and ends along
+    it (0 to 1), front layers first; stretches shorter than ``min_length`` (and sides
+    shorter than 1e-6) are left out. O(P^2 V log P) for P layers of V corners.
+    """
+    n_layers = order.shape[0]
     total = xy.shape[0]
     side = np.empty(4 * total * (n_layers + 1), dtype=np.int64)
     t0 = np.empty(side.shape[0])
@@ -259,29 +274,32 @@ def hidden_stretches_kernel(xy, starts, tolerance, min_length):
     lo = np.empty(n_layers)
     hi = np.empty(n_layers)
     n_out = 0
-    for k in range(n_layers):
+    for r in range(n_layers):
+        k = order[r]
         s, e = starts[k], starts[k + 1]
         for i in range(s, e):
-            a = xy[i]
-            b = xy[s + (i - s + 1) % (e - s)]
-            length = np.hypot(b[0] - a[0], b[1] - a[1])
+            b = s + (i - s + 1) % (e - s)
+            length = np.hypot(xy[b, 0] - xy[i, 0], xy[b, 1] - xy[i, 1])
             if length < 1e-6:
                 continue
             m = 0
-            for j in range(k):
-                x, y = _near_interval(a, b, xy, starts[j], starts[j + 1], tolerance)
+            for f in range(r):  # the layers in front, by where they start hiding it
+                x, y = shadows[i, order[f], 0], shadows[i, order[f], 1]
                 if x <= y:
-                    lo[m], hi[m] = x, y
+                    q = m  # insertion sort: a few layers
+                    while q > 0 and lo[q - 1] > x:
+                        lo[q], hi[q] = lo[q - 1], hi[q - 1]
+                        q -= 1
+                    lo[q], hi[q] = x, y
                     m += 1
-            order = np.argsort(lo[:m])
             at = 0.0
-            for r in range(m + 1):  # sweep the hidden intervals left to right
-                nxt = 1.0 if r == m else lo[order[r]]
+            for q in range(m + 1):  # sweep the hidden intervals left to right
+                nxt = 1.0 if q == m else lo[q]
                 if (nxt - at) * length > min_length:
                     side[n_out], t0[n_out], t1[n_out] = i, at, nxt
                     n_out += 1
-                if r < m:
-                    at = max(at, hi[order[r]])
+                if q < m:
+                    at = max(at, hi[q])
     return side[:n_out].copy(), t0[:n_out].copy(), t1[:n_out].copy()
 
 
@@ -363,17 +381,55 @@ def agreement_kernel(shown_points, shown_a, shown_b, seen_points, seen_a, seen_b
 
 
 @njit(cache=True)
-def shown_agreement_kernel(xy, starts, hide, seen_points, seen_a, seen_b, tolerance, step):
+def _near_distances_while(points, a, b, tolerance, other, at_least):
+    """:func:`near_distances_kernel`, stopped once the points near cannot be enough.
+
+    Enough: the harmonic mean of their share and ``other`` (the other set's share,
+    or an upper bound of it) still able to reach ``at_least``. The points are taken in
+    eight interleaved passes, so that a short share shows early. Returns
+    ``(distances, True)``, or ``(partial distances, False)`` once stopped.
+    O(m n) for m points and n segments.
+    """
+    n, m = a.shape[0], points.shape[0]
+    lo_x = np.minimum(a[:, 0], b[:, 0]) - tolerance
+    hi_x = np.maximum(a[:, 0], b[:, 0]) + tolerance
+    lo_y = np.minimum(a[:, 1], b[:, 1]) - tolerance
+    hi_y = np.maximum(a[:, 1], b[:, 1]) + tolerance
+    out = np.full(m, 2.0 * tolerance + 1.0)
+    misses = 0
+    for first in range(8):
+        for p in range(first, m, 8):
+            x, y = points[p, 0], points[p, 1]
+            best = out[p]
+            for i in range(n):
+                if x < lo_x[i] or x > hi_x[i] or y < lo_y[i] or y > hi_y[i]:
+                    continue
+                best = min(best, _segment_distance(x, y, a[i], b[i]))
+            out[p] = best
+            if best > tolerance:
+                misses += 1
+                share = (m - misses) / m
+                bound = 0.0 if share == 0.0 else 2.0 * share * other / (share + other)
+                if bound < at_least:
+                    return out, False
+    return out, True
+
+
+@njit(cache=True)
+def shown_agreement_kernel(xy, starts, order, shadows, seen_points, seen_a, seen_b,
+                           tolerance, step, at_least):
     """Return :func:`agreement_kernel` of a stack's visible borders and the edges seen.
 
-    The stack is ``xy`` and ``starts`` as in :func:`hidden_stretches_kernel` (sides
-    within ``hide`` of a layer in front hidden); its visible stretches are sampled
-    every ``step`` (ends included, as the edges seen were). ``(0, tolerance)`` when
-    nothing shows. O((P V)^2 + m s + n r).
+    The stack is ``xy``, ``starts``, ``order`` and ``shadows`` as in
+    :func:`hidden_stretches_kernel`; its visible stretches are sampled every ``step``
+    (ends included, as the edges seen were). ``(0, tolerance)`` when nothing shows;
+    ``(-1, tolerance)`` as soon as the agreement is sure to fall short of ``at_least``
+    (the points near the other set are counted as they come: most stacks of a search
+    are told so after a few of them). O(P^2 V log P + m s + n r).
     """
-    side, t0, t1 = hidden_stretches_kernel(xy, starts, hide, 1e-3)
+    side, t0, t1 = hidden_stretches_kernel(xy, starts, order, shadows, 1e-3)
     n = side.shape[0]
-    if n == 0:
+    if n == 0 or seen_points.shape[0] == 0:
         return 0.0, tolerance
     a = np.empty((n, 2))
     b = np.empty((n, 2))
@@ -394,7 +450,19 @@ def shown_agreement_kernel(xy, starts, hide, seen_points, seen_a, seen_b, tolera
             points[at, 0] = a[i, 0] + t * (b[i, 0] - a[i, 0])
             points[at, 1] = a[i, 1] + t * (b[i, 1] - a[i, 1])
             at += 1
-    return agreement_kernel(points, a, b, seen_points, seen_a, seen_b, tolerance)
+    # the edges seen first: of the two shares, theirs falls short most often
+    near_seen, whole = _near_distances_while(seen_points, a, b, tolerance, 1.0, at_least)
+    if not whole:
+        return -1.0, tolerance
+    seen_share = np.mean(near_seen <= tolerance)
+    near_shown, whole = _near_distances_while(points, seen_a, seen_b, tolerance, seen_share,
+                                              at_least)
+    if not whole:
+        return -1.0, tolerance
+    shown_share = np.mean(near_shown <= tolerance)
+    score = 0.0 if min(shown_share, seen_share) == 0.0 else \
+        2.0 * shown_share * seen_share / (shown_share + seen_share)
+    return score, min(max(near_shown.max(), near_seen.max()), tolerance)
 
 
 @njit(cache=True)
@@ -503,7 +571,7 @@ def overlap_rows_kernel(xy, starts, outline_xs, outline_offsets, first_row):
 def border_share_kernel(points, xy, starts, tolerance):
     """Return the share of ``points`` within ``tolerance`` of some layer's side.
 
-    The stack is ``xy`` and ``starts`` as in :func:`hidden_stretches_kernel`; every
+    The stack is ``xy`` and ``starts`` as in :func:`layer_shadows_kernel`; every
     side counts, hidden or not. O(m V) for m points.
     """
     a = np.empty_like(xy)

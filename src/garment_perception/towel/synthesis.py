@@ -49,9 +49,9 @@ from garment_perception.towel._folds_nb import (
     border_share_kernel,
     fold_stack_kernel,
     hidden_stretches_kernel,
+    layer_shadows_kernel,
     nearest_segments_kernel,
     overlap_rows_kernel,
-    reversed_stack_kernel,
     row_crossings_kernel,
     shown_agreement_kernel,
 )
@@ -197,32 +197,52 @@ def _area(geometry) -> shapely.Geometry:
 class _OutlineGate:
     """Whether a stack's outline overlaps a polygon well (intersection over union).
 
-    Estimated by pixel rows (:func:`~._folds_nb.overlap_rows_kernel`: within 5e-4 of
-    the overlay's value on random convex layers, 1.2e-3 on the stacks of the layered
-    development towels); only an estimate within ``margin`` of the threshold is
-    settled by GEOS. O(rows P V) a stack.
+    Estimated by pixel rows (:func:`~._folds_nb.overlap_rows_kernel`: within 1.7e-3 of
+    the overlay's value on the stacks of the layered development towels); an estimate
+    within ``margin`` of the threshold is estimated again on ``fine`` rows a pixel
+    (within 3e-5 there at 4), and only one within ``fine_margin`` of it is settled by
+    GEOS. O(rows P V) a stack.
     """
 
-    def __init__(self, polygon, threshold: float, margin: float = 3e-3):
-        self.polygon, self.threshold, self.margin = polygon, threshold, margin
-        rings = [shapely.get_coordinates(r)[:-1] for r in shapely.get_rings(
+    def __init__(self, polygon, threshold: float, margin: float = 3e-3,
+                 fine_margin: float = 2e-4, fine: int = 4):
+        self.polygon, self.threshold = polygon, threshold
+        self.margins, self.fine = (margin, fine_margin), fine
+        self.rings = [shapely.get_coordinates(r)[:-1] for r in shapely.get_rings(
             shapely.get_parts(polygon))]
-        xy = np.ascontiguousarray(np.concatenate(rings)) if rings else np.zeros((0, 2))
-        ring_starts = np.zeros(len(rings) + 1, dtype=np.int64)
-        np.cumsum([len(r) for r in rings], out=ring_starts[1:])
-        _, top, _, bottom = polygon.bounds
-        self.first_row = int(np.floor(top)) - 1
-        self.xs, self.offsets = row_crossings_kernel(xy, ring_starts, self.first_row,
-                                                     int(np.ceil(bottom)) + 2 - self.first_row)
+        self.tables = [self._rows(1)]  # the fine rows' table is made when first needed
+
+    def _rows(self, per_pixel: int) -> tuple:
+        """Return the crossings of ``per_pixel`` rows a pixel with the polygon, and its area.
+
+        The rows of the polygon stretched by ``per_pixel`` along y: the same
+        intersection over union, on rows that lie closer.
+        """
+        stretch = np.array([1.0, per_pixel])
+        xy = np.ascontiguousarray(np.concatenate(self.rings) * stretch) if self.rings \
+            else np.zeros((0, 2))
+        ring_starts = np.zeros(len(self.rings) + 1, dtype=np.int64)
+        np.cumsum([len(r) for r in self.rings], out=ring_starts[1:])
+        top, bottom = (xy[:, 1].min(), xy[:, 1].max()) if len(xy) else (0.0, 0.0)
+        first_row = int(np.floor(top)) - 1
+        xs, offsets = row_crossings_kernel(xy, ring_starts, first_row,
+                                           int(np.ceil(bottom)) + 2 - first_row)
         # each row's crossings pair up (in, out): the rows' inside lengths, summed
-        self.area = float(self.xs[1::2].sum() - self.xs[::2].sum())
+        return stretch, xs, offsets, first_row, float(xs[1::2].sum() - xs[::2].sum())
+
+    def _iou(self, table: tuple, xy: np.ndarray, starts: np.ndarray) -> float:
+        stretch, xs, offsets, first_row, area = table
+        xy = xy if stretch[1] == 1 else np.ascontiguousarray(xy * stretch)
+        union, both = overlap_rows_kernel(xy, starts, xs, offsets, first_row)
+        return both / max(union + area - both, 1e-12)
 
     def passes(self, xy: np.ndarray, starts: np.ndarray) -> bool:
-        union, both = overlap_rows_kernel(xy, starts, self.xs, self.offsets,
-                                          self.first_row)
-        iou = both / max(union + self.area - both, 1e-12)
-        if abs(iou - self.threshold) > self.margin:
-            return bool(iou >= self.threshold)
+        for level, margin in enumerate(self.margins):
+            if level == len(self.tables):
+                self.tables.append(self._rows(self.fine))
+            iou = self._iou(self.tables[level], xy, starts)
+            if abs(iou - self.threshold) > margin:
+                return bool(iou >= self.threshold)
         layers = shapely.polygons(shapely.linearrings(
             xy, indices=np.repeat(np.arange(len(starts) - 1), np.diff(starts))))
         union = _area(shapely.union_all(layers, grid_size=_GRID))
@@ -356,7 +376,9 @@ def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) ->
     if not len(pieces):
         return []
     xy, starts, maps = _as_stack(pieces)
-    side, t0, t1 = hidden_stretches_kernel(xy, starts, float(tolerance), 1e-3)
+    side, t0, t1 = hidden_stretches_kernel(
+        xy, starts, np.arange(len(starts) - 1),
+        layer_shadows_kernel(xy, starts, float(tolerance)), 1e-3)
     layer = np.searchsorted(starts, side, side="right") - 1
     a = xy[side]
     b = xy[np.where(side + 1 == starts[layer + 1], starts[layer], side + 1)]
@@ -602,9 +624,11 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
         A folding's outline must overlap the seen one this well (intersection over
         union) before the ways its flaps went are tried.
     at_least : float, default 0
-        The ways a folding's flaps went are not tried when none of them can reach this
-        agreement: whatever the order, only the layers' borders show, so the share of
-        ``seen`` near some border bounds every order's :func:`border_agreement`.
+        Only the ways a folding's flaps went that reach this agreement are yielded.
+        None is tried when none can reach it (whatever the order, only the layers'
+        borders show, so the share of ``seen`` near some border bounds every order's
+        :func:`border_agreement`), and each one tried is dropped as soon as it is sure
+        to fall short (most are, after a few of the points compared).
     hidden_folds : bool, default False
         Also try earlier fold lines that no chain at ``G`` shows: a flap in front may
         hide a fold line and show instead the side it turned onto a chain (about three
@@ -626,9 +650,9 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     Yields
     ------
     FoldExplanation
-        Each folding whose outline matches (and that can reach ``at_least``), with
-        every way its flaps went (fewer folds through ``G`` first, each also followed
-        by a lower fold), its :attr:`~FoldExplanation.agreement` with ``seen``.
+        Each folding whose outline matches, with each way its flaps went that
+        reaches ``at_least`` (fewer folds through ``G`` first, each also followed by a
+        lower fold), its :attr:`~FoldExplanation.agreement` with ``seen``.
 
     Notes
     -----
@@ -695,16 +719,25 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                 on = border_share_kernel(seen_points, xy, starts, tolerance)
                 if 2 * on / (1 + on) < at_least or not gate.passes(xy, starts):
                     continue
+                # every flap order stacks the same layers (each is cut the same way
+                # whichever side its flaps went): where each one would hide each
+                # other's sides is worked out once, and each order is told by where
+                # its layers lie in this one
+                shadows = layer_shadows_kernel(xy, starts, 0.5)
+                index = {xy[starts[k]:starts[k + 1]].tobytes(): k
+                         for k in range(len(starts) - 1)}
                 for fronts in itertools.product((True, False), repeat=len(lines)):
-                    xy, starts, maps = fold(lines, names, fronts)
+                    stack = fold(lines, names, fronts)
+                    order = np.array([index[c.tobytes()] for c, _ in _as_pieces(stack)])
                     for turned in (False, True):
-                        if turned:
-                            xy, starts = reversed_stack_kernel(xy, starts)
-                            maps = maps[::-1]
                         score, residual = shown_agreement_kernel(
-                            xy, starts, 0.5, seen_points, seen_a, seen_b, tolerance, 2.0)
+                            xy, starts, order[::-1].copy() if turned else order, shadows,
+                            seen_points, seen_a, seen_b, tolerance, 2.0, at_least)
+                        if score < at_least:
+                            continue
+                        pieces = _as_pieces(stack)
                         yield FoldExplanation(rectangle, tuple(lines), fronts, turned,
-                                              tuple(_as_pieces((xy, starts, maps))),
+                                              tuple(pieces[::-1] if turned else pieces),
                                               score, residual)
 
 
