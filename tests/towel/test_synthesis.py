@@ -146,6 +146,48 @@ def test_the_visible_borders_are_those_an_overlay_of_the_layers_leaves(seed):
         assert shapely.difference(expected, found.buffer(1e-6)).length < 1e-3
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_the_flap_orders_worked_out_from_the_names_are_the_folded_stacks(seed):
+    # every way the flaps went stacks the same layers: the orders the kernel works out
+    # from the layers' names, without folding, are those that folding each way gives
+    import itertools
+
+    from garment_perception.towel._folds_nb import flap_orders_kernel
+    from garment_perception.towel.synthesis import _as_stack
+
+    rng = np.random.default_rng(seed)
+    R = unfolded_rectangle(G, L, SIDE)
+    lines = []
+    while len(lines) < 1 + seed % 4:  # fold lines that cut the stack in two
+        through_g = rng.random() < 0.7
+        p = G if through_g else R[1] + rng.random() * (R[2] - R[1])
+        angle = rng.uniform(0, np.pi)
+        line = (p, (np.cos(angle), np.sin(angle)), L if through_g else G)
+        if _fold_all(_as_stack(_flat(R)), [*lines, line], [True] * (len(lines) + 1)):
+            lines.append(line)
+    start = _as_stack(_flat(R))
+    canonical = _fold_all(start, lines, [True] * len(lines))
+    xy, starts, _, ids = canonical
+    layers = [xy[a:b].tobytes() for a, b in zip(starts[:-1], starts[1:], strict=True)]
+    orders = flap_orders_kernel(start[3], ids, len(lines))
+    for row, fronts in zip(orders, itertools.product((True, False), repeat=len(lines)),
+                           strict=True):
+        xy, starts, _, _ = _fold_all(start, lines, fronts)
+        assert [layers.index(xy[a:b].tobytes()) for a, b in
+                zip(starts[:-1], starts[1:], strict=True)] == row.tolist()
+    assert len(set(map(tuple, orders))) > 1
+
+
+def _fold_all(stack, lines, fronts):
+    from garment_perception.towel.synthesis import _fold
+
+    for (p, d, keep), front in zip(lines, fronts, strict=True):
+        stack = _fold(stack, p, d, keep, front)
+        if stack is None:
+            return None
+    return stack
+
+
 def test_a_fold_through_corners_on_its_line_to_rounding_loses_nothing():
     # a stack met on a held-out towel (three folds through G): G is a corner of every
     # layer, twice in one, a hair's breadth off the next fold line on either side;
@@ -165,8 +207,9 @@ def test_a_fold_through_corners_on_its_line_to_rounding_loses_nothing():
                    [257.72872429198543, 378.84740457332333],
                    [456.15886442362887, 250.48911776944027]])
     starts = np.array([0, 3, 7, 11])
-    folded, folded_starts, maps = fold_stack_kernel(
-        xy, starts, np.repeat(np.eye(3)[None], 3, axis=0), np.array([320.0, 40.0]),
+    folded, folded_starts, maps, _ = fold_stack_kernel(
+        xy, starts, np.repeat(np.eye(3)[None], 3, axis=0), np.arange(3),
+        np.array([320.0, 40.0]),
         np.array([0.26376924704679816, 0.9645858097195734]),
         np.array([257.72872429198543, 378.84740457332333]), True, 4.0)
     assert len(maps) == len(folded_starts) - 1 > 3
@@ -192,7 +235,7 @@ def test_the_outline_gate_decides_as_an_overlay_of_the_layers_does():
         union = shapely.union_all([shapely.Polygon(p) for p in pieces])
         both = shapely.intersection(union, outline).area
         iou = both / (union.area + outline.area - both)
-        xy, starts, _ = _as_stack([(p, np.eye(3)) for p in pieces])
+        xy, starts, _, _ = _as_stack([(p, np.eye(3)) for p in pieces])
         for threshold in (iou - 0.01, iou - 1e-3, iou - 1e-5, iou + 1e-5, iou + 1e-3,
                           iou + 0.01):
             gate = _OutlineGate(outline, threshold)

@@ -13,6 +13,8 @@ from numba import njit
 __all__ = [
     "agreement_kernel",
     "border_share_kernel",
+    "flap_orders_agreement_kernel",
+    "flap_orders_kernel",
     "fold_stack_kernel",
     "hidden_stretches_kernel",
     "layer_shadows_kernel",
@@ -85,15 +87,18 @@ def split_convex_kernel(corners, point, normal):
 
 
 @njit(cache=True)
-def fold_stack_kernel(xy, starts, maps, point, direction, keep, to_front, min_area):
+def fold_stack_kernel(xy, starts, maps, ids, point, direction, keep, to_front, min_area):
     """Fold a stack of convex layers along a line, the side holding ``keep`` staying.
 
-    The stack is ``xy`` (V, 2) with layer ``k`` at ``xy[starts[k]:starts[k + 1]]`` and
-    its affine map ``maps[k]`` (3, 3); ``direction`` is a unit vector. Every layer is
-    cut by the line; the parts on ``keep``'s side stay, the others are turned over
-    (reflected across the line, their order reversed) and laid in front of the rest
-    or behind it; parts of at most ``min_area`` are dropped. Returns the folded
-    ``(xy, starts, maps)``, or empty arrays if the line leaves either side empty. O(V).
+    The stack is ``xy`` (V, 2) with layer ``k`` at ``xy[starts[k]:starts[k + 1]]``, its
+    affine map ``maps[k]`` (3, 3) and its name ``ids[k]``; ``direction`` is a unit
+    vector. Every layer is cut by the line; the parts on ``keep``'s side stay, the
+    others are turned over (reflected across the line, their order reversed) and laid
+    in front of the rest or behind it; parts of at most ``min_area`` are dropped. A
+    part of layer ``k`` is named ``2 ids[k]`` if it stays, ``2 ids[k] + 1`` if turned
+    over (so its name says which side of each fold it came from). Returns the folded
+    ``(xy, starts, maps, ids)``, or empty arrays if the line leaves either side empty.
+    O(V).
     """
     n = starts.shape[0] - 1
     normal = np.array([-direction[1], direction[0]])  # unit
@@ -124,11 +129,13 @@ def fold_stack_kernel(xy, starts, maps, point, direction, keep, to_front, min_ar
             part_starts[which][c + 1] = at + m
             count[which] += 1
     if count[0] == 0 or count[1] == 0:
-        return np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros((0, 3, 3))
+        return (np.zeros((0, 2)), np.zeros(1, dtype=np.int64), np.zeros((0, 3, 3)),
+                np.zeros(0, dtype=np.int64))
     total = count[0] + count[1]
     out_xy = np.empty((part_starts[0][count[0]] + part_starts[1][count[1]], 2))
     out_starts = np.zeros(total + 1, dtype=np.int64)
     out_maps = np.empty((total, 3, 3))
+    out_ids = np.empty(total, dtype=np.int64)
     used = 0
     # the flap first when it goes in front: the stay's parts front to back, the flap's
     # back to front (turned over, their order reverses)
@@ -149,9 +156,86 @@ def fold_stack_kernel(xy, starts, maps, point, direction, keep, to_front, min_ar
                     out_xy[used + j, 1] = y
             slot = (0 if half == 0 else count[1 - which]) + r
             out_maps[slot] = R @ maps[k] if flap else maps[k]
+            out_ids[slot] = 2 * ids[k] + which
             used += s1 - s0
             out_starts[slot + 1] = used
-    return out_xy, out_starts, out_maps
+    return out_xy, out_starts, out_maps, out_ids
+
+
+@njit(cache=True)
+def flap_orders_kernel(first_ids, ids, n_folds):
+    """Return how the layers stack for every way the flaps of ``n_folds`` folds went.
+
+    ``first_ids``: the layers' names before the folds, front to back; ``ids``: the
+    names of the layers once folded with every flap in front (:func:`fold_stack_kernel`).
+    The layers are the same whichever way the flaps went (each is cut the same), and
+    only their order changes: a fold keeps the staying parts in order and lays the
+    turned ones, reversed, in front or behind. Returns ``(2^n_folds, P)``: row ``m``
+    lists, front to back, the indices into ``ids`` of the layers when fold ``i`` laid
+    its flap in front unless bit ``n_folds - 1 - i`` of ``m`` is set (the order of
+    ``itertools.product((True, False), repeat=n_folds)``). O(2^f f P).
+    """
+    n = ids.shape[0]
+    out = np.empty((1 << n_folds, n), dtype=np.int64)
+    stack = np.empty(n + first_ids.shape[0], dtype=np.int64)
+    stay = np.empty_like(stack)
+    flap = np.empty_like(stack)
+    for m in range(1 << n_folds):
+        size = first_ids.shape[0]
+        stack[:size] = first_ids
+        for i in range(n_folds):
+            shift = n_folds - 1 - i  # the folds still to come after this one
+            n_stay = n_flap = 0
+            for r in range(size):
+                for which in range(2):
+                    part = 2 * stack[r] + which
+                    kept = False  # a part is there if some layer at the end descends from it
+                    for c in range(n):
+                        if ids[c] >> shift == part:
+                            kept = True
+                            break
+                    if kept and which == 0:
+                        stay[n_stay] = part
+                        n_stay += 1
+                    elif kept:
+                        flap[n_flap] = part
+                        n_flap += 1
+            front = (m >> shift) & 1 == 0
+            size = 0
+            for half in range(2):
+                if (half == 0) == front:
+                    for r in range(n_flap):
+                        stack[size] = flap[n_flap - 1 - r]
+                        size += 1
+                else:
+                    for r in range(n_stay):
+                        stack[size] = stay[r]
+                        size += 1
+        for r in range(size):
+            for c in range(n):
+                if ids[c] == stack[r]:
+                    out[m, r] = c
+    return out
+
+
+@njit(cache=True)
+def flap_orders_agreement_kernel(xy, starts, orders, shadows, seen_points, seen_a, seen_b,
+                                 tolerance, step, at_least):
+    """Return :func:`shown_agreement_kernel` of each stacking order and of its reverse.
+
+    ``orders`` (n, P) as :func:`flap_orders_kernel` gives them. Returns ``(scores,
+    residuals)``, each (n, 2): column 1 for the stack seen from its back (the order
+    reversed). O(n (P^2 V log P + m s + n r)).
+    """
+    scores = np.empty((orders.shape[0], 2))
+    residuals = np.empty((orders.shape[0], 2))
+    for m in range(orders.shape[0]):
+        for turned in range(2):
+            order = orders[m, ::-1].copy() if turned else orders[m].copy()
+            scores[m, turned], residuals[m, turned] = shown_agreement_kernel(
+                xy, starts, order, shadows, seen_points, seen_a, seen_b, tolerance, step,
+                at_least)
+    return scores, residuals
 
 
 @njit(cache=True)

@@ -47,13 +47,14 @@ import shapely
 from garment_perception.towel._folds_nb import (
     agreement_kernel,
     border_share_kernel,
+    flap_orders_agreement_kernel,
+    flap_orders_kernel,
     fold_stack_kernel,
     hidden_stretches_kernel,
     layer_shadows_kernel,
     nearest_segments_kernel,
     overlap_rows_kernel,
     row_crossings_kernel,
-    shown_agreement_kernel,
 )
 
 __all__ = [
@@ -304,21 +305,23 @@ def fold_stack(pieces: list, point, direction, *, keep_xy, to_front: bool) -> li
 
 
 def _as_stack(pieces) -> tuple:
-    """Return layers as one stack of arrays: ``(xy, starts, maps)``.
+    """Return layers as one stack of arrays: ``(xy, starts, maps, ids)``.
 
     ``xy`` (V, 2) holds the layers' corners one after the other, layer ``k`` at
-    ``xy[starts[k]:starts[k + 1]]``; ``maps`` (P, 3, 3) their affine maps.
+    ``xy[starts[k]:starts[k + 1]]``; ``maps`` (P, 3, 3) their affine maps; ``ids`` (P,)
+    their names, 0 to P - 1 (folds name the parts: :func:`~._folds_nb.fold_stack_kernel`).
     """
     corners = [_corners(p) for p, _ in pieces]
     starts = np.zeros(len(corners) + 1, dtype=np.int64)
     np.cumsum([len(c) for c in corners], out=starts[1:])
     xy = np.ascontiguousarray(np.concatenate(corners)) if corners else np.zeros((0, 2))
-    return xy, starts, np.array([A for _, A in pieces]).reshape(-1, 3, 3)
+    return (xy, starts, np.array([A for _, A in pieces]).reshape(-1, 3, 3),
+            np.arange(len(corners), dtype=np.int64))
 
 
 def _as_pieces(stack: tuple) -> list:
     """Return a stack of arrays (:func:`_as_stack`) as a list of ``(corners, map)``."""
-    xy, starts, maps = stack
+    xy, starts, maps, _ = stack
     return [(xy[starts[k]:starts[k + 1]], maps[k]) for k in range(len(maps))]
 
 
@@ -373,9 +376,16 @@ def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) ->
     Each side of a layer against each layer in front (a line meets a convex layer, and
     the band around it, in one interval): O(P^2 V^2) for P layers of V corners.
     """
+    p, q, labels = _visible_stretches(pieces, rectangle, tolerance)
+    lines = shapely.linestrings(np.stack([p, q], axis=1)) if len(p) else []
+    return list(zip(lines, labels.tolist(), strict=True))
+
+
+def _visible_stretches(pieces, rectangle: np.ndarray, tolerance: float) -> tuple:
+    """:func:`visible_borders` as arrays: each stretch's two ends, (n, 2) each, and label."""
     if not len(pieces):
-        return []
-    xy, starts, maps = _as_stack(pieces)
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
+    xy, starts, maps, _ = _as_stack(pieces)
     side, t0, t1 = hidden_stretches_kernel(
         xy, starts, np.arange(len(starts) - 1),
         layer_shadows_kernel(xy, starts, float(tolerance)), 1e-3)
@@ -389,8 +399,7 @@ def visible_borders(pieces, rectangle: np.ndarray, *, tolerance: float = 0.5) ->
     # a side (a sliver of a flap) is still a fold
     labels = _sides_of(flat[:, 0], flat[:, 1], rectangle, 1e-2)
     d = b - a
-    lines = shapely.linestrings(np.stack([a + t0[:, None] * d, a + t1[:, None] * d], axis=1))
-    return list(zip(lines, labels.tolist(), strict=True))
+    return a + t0[:, None] * d, a + t1[:, None] * d, labels
 
 
 def _sample(lines, step: float) -> np.ndarray:
@@ -535,22 +544,42 @@ def _line_sequences(headings: np.ndarray, outer: tuple, lowest: np.ndarray,
     An earlier fold's line is a chain seen at G turned back through the later folds,
     or, where a flap in front hides it, the line that turned one of the rectangle's
     ``sides`` at G (headings) onto such a chain: the flap's hem is seen instead.
-    Yields the sequences of each number of folds from 0 to ``max_folds`` as one list;
-    each list grows the one before by an earlier fold.
+    Yields the sequences of each number of folds from 0 to ``max_folds``, each number's
+    as an iterator of lists: each list grows one sequence of the number before by an
+    earlier fold, made only when asked for (a search that stops within a number of
+    folds does not make the rest). Each number's iterator must be run to its end
+    before the next is asked for.
     """
-    yield [()]
-    level = [(a,) for a in _distinct(outer, ())]  # built from the last fold back
-    for n in range(1, max_folds + 1):
-        if n > 1:
-            grown = []
-            for later in level:
-                options = set()
-                for h in headings:
-                    back = _turned_back(float(h), later, lowest)
-                    options |= back | {(b + side) / 2 for b in back for side in sides}
-                grown += [(a, *later) for a in _distinct(options, later)]
-            level = grown
-        yield level
+    level = [()]
+    yield iter([level])
+    level = [(a,) for a in _distinct(outer, ())]
+    yield iter([level])
+
+    def grown(later_ones, level):
+        for later in later_ones:
+            options = set()
+            for h in headings:
+                back = _turned_back(float(h), later, lowest)
+                options |= back | {(b + side) / 2 for b in back for side in sides}
+            batch = [(a, *later) for a in _distinct(options, later)]
+            level += batch
+            yield batch
+
+    for _ in range(2, max_folds + 1):
+        later_ones, level = level, []
+        yield grown(later_ones, level)
+
+
+def _batches(lists, size: int = 256):
+    """Join consecutive lists into lists of at least ``size`` items (the last shorter)."""
+    batch = []
+    for items in lists:
+        batch += items
+        if len(batch) >= size:
+            yield batch
+            batch = []
+    if batch:
+        yield batch
 
 
 def _leave_rays_along(sequences: np.ndarray, headings: np.ndarray, sides: tuple,
@@ -692,10 +721,9 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
 
     sides = tuple(float(np.arctan2(*(rectangle[k] - G)[::-1])) for k in (1, 3))
     headings = np.asarray(headings, float)
-    for level in _line_sequences(headings, tuple(outer), L - G, max_folds,
-                                 sides if hidden_folds else ()):
-        if not level:
-            continue
+    levels = _line_sequences(headings, tuple(outer), L - G, max_folds,
+                             sides if hidden_folds else ())
+    for level in itertools.chain.from_iterable(_batches(lists) for lists in levels):
         # every chain seen at G runs along a border leaving G: a sequence that leaves
         # none along one cannot show it, and is not folded (the costly part)
         passed = _leave_rays_along(np.array(level, dtype=np.float64).reshape(
@@ -715,30 +743,27 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                     continue
                 # the flap order moves the layers, not their borders: the share of the
                 # edges seen that lie on some border caps the agreement of every order
-                xy, starts, _ = shape
+                xy, starts, _, ids = shape
                 on = border_share_kernel(seen_points, xy, starts, tolerance)
                 if 2 * on / (1 + on) < at_least or not gate.passes(xy, starts):
                     continue
                 # every flap order stacks the same layers (each is cut the same way
                 # whichever side its flaps went): where each one would hide each
-                # other's sides is worked out once, and each order is told by where
-                # its layers lie in this one
-                shadows = layer_shadows_kernel(xy, starts, 0.5)
-                index = {xy[starts[k]:starts[k + 1]].tobytes(): k
-                         for k in range(len(starts) - 1)}
-                for fronts in itertools.product((True, False), repeat=len(lines)):
-                    stack = fold(lines, names, fronts)
-                    order = np.array([index[c.tobytes()] for c, _ in _as_pieces(stack)])
-                    for turned in (False, True):
-                        score, residual = shown_agreement_kernel(
-                            xy, starts, order[::-1].copy() if turned else order, shadows,
-                            seen_points, seen_a, seen_b, tolerance, 2.0, at_least)
-                        if score < at_least:
+                # other's sides is worked out once, and every order is drawn from it
+                scores, residuals = flap_orders_agreement_kernel(
+                    xy, starts, flap_orders_kernel(start[3], ids, len(lines)),
+                    layer_shadows_kernel(xy, starts, 0.5), seen_points, seen_a, seen_b,
+                    tolerance, 2.0, at_least)
+                for m, fronts in enumerate(itertools.product((True, False),
+                                                             repeat=len(lines))):
+                    for back, turned in enumerate((False, True)):
+                        if scores[m, back] < at_least:
                             continue
-                        pieces = _as_pieces(stack)
+                        pieces = _as_pieces(fold(lines, names, fronts))
                         yield FoldExplanation(rectangle, tuple(lines), fronts, turned,
                                               tuple(pieces[::-1] if turned else pieces),
-                                              score, residual)
+                                              float(scores[m, back]),
+                                              float(residuals[m, back]))
 
 
 def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *,
@@ -849,23 +874,34 @@ def border_labels(explanation: FoldExplanation, polylines, *, tolerance: float =
         Per polyline, the majority label of its points (a rectangle side 0 to 3 or
         :data:`FOLD_LINE`), None when fewer than half of them lie on a border.
     """
-    borders = explanation.borders()
-    starts, ends = _segments([line for line, _ in borders])
-    labels = np.repeat([k for _, k in borders], [len(shapely.get_coordinates(line)) - 1
-                                                 for line, _ in borders])
-    if not len(starts):
+    starts, ends, labels = _visible_stretches(explanation.pieces, explanation.rectangle, 0.5)
+    if not len(starts) or not len(polylines):
         return [None] * len(polylines)
+    lines = np.array([shapely.LineString(xy) for xy in polylines], dtype=object)
+    # _sample's count of points on each line
+    counts = np.maximum(np.ceil(shapely.length(lines) / step).astype(int), 1) + 1
+    d, nearest = nearest_segments_kernel(_sample(lines, step), starts, ends)
     out = []
-    for xy in polylines:
-        d, nearest = nearest_segments_kernel(_sample([shapely.LineString(xy)], step),
-                                             starts, ends)
-        near = d <= tolerance
+    for at, n in zip(np.cumsum(counts) - counts, counts, strict=True):
+        near = d[at:at + n] <= tolerance
         if near.mean() < 0.5:
             out.append(None)
             continue
-        values, counts = np.unique(labels[nearest[near]], return_counts=True)
-        out.append(int(values[np.argmax(counts)]))
+        # the majority, the least label of those tied (labels from FOLD_LINE = -1 up)
+        votes = np.bincount(labels[nearest[at:at + n][near]] - FOLD_LINE)
+        out.append(int(np.argmax(votes)) + FOLD_LINE)
     return out
+
+
+def _polygons(rings) -> np.ndarray:
+    """Return polygons from their corners (each (K, 2), not closed), as one array. O(V)."""
+    rings = [np.asarray(r, dtype=np.float64).reshape(-1, 2) for r in rings]
+    if not rings:
+        return np.array([], dtype=object)
+    closed = [np.vstack([r, r[:1]]) for r in rings]
+    return shapely.polygons(shapely.linearrings(
+        np.concatenate(closed), indices=np.repeat(np.arange(len(closed)),
+                                                  [len(r) for r in closed])))
 
 
 def layer_halves(explanation: FoldExplanation, polygons, *, overlap: float = 0.5) -> dict:
@@ -885,14 +921,15 @@ def layer_halves(explanation: FoldExplanation, polygons, *, overlap: float = 0.5
     """
     G, _, L, _ = explanation.rectangle
     axis = L - G
-    shapes = np.array([shapely.Polygon(p) for p, _ in explanation.pieces], dtype=object)
+    corners = [p for p, _ in explanation.pieces]
+    back = np.linalg.inv(np.array([A[:2, :2] for _, A in explanation.pieces]))
+    shapes = _polygons(corners)
     areas = shapely.area(shapes)
-    flats = np.array([shapely.Polygon((p - A[:2, 2]) @ np.linalg.inv(A[:2, :2]).T)
-                      for p, A in explanation.pieces], dtype=object)
+    flats = _polygons([(p - A[:2, 2]) @ B.T
+                       for p, (_, A), B in zip(corners, explanation.pieces, back, strict=True)])
     holding = np.flatnonzero(shapely.distance(shapely.Point(L), flats) <= 1e-3)[:1]
     out = {}
-    for i, polygon in enumerate(polygons):
-        found = shapely.Polygon(polygon).buffer(0)
+    for i, found in enumerate(shapely.buffer(_polygons(polygons), 0)):
         if found.area <= 0:
             continue
         both = shapely.area(shapely.intersection(found, shapes))
