@@ -13,10 +13,13 @@ from numba import njit
 __all__ = [
     "agreement_kernel",
     "border_share_kernel",
+    "clipped_areas_kernel",
+    "first_near_layer_kernel",
     "flap_orders_agreement_kernel",
     "flap_orders_kernel",
     "fold_stack_kernel",
     "hidden_stretches_kernel",
+    "labelled_stretches_kernel",
     "layer_shadows_kernel",
     "near_distances_kernel",
     "nearest_segments_kernel",
@@ -385,6 +388,104 @@ def hidden_stretches_kernel(xy, starts, order, shadows, min_length):
                 if q < m:
                     at = max(at, hi[q])
     return side[:n_out].copy(), t0[:n_out].copy(), t1[:n_out].copy()
+
+
+@njit(cache=True)
+def labelled_stretches_kernel(xy, starts, maps, rectangle, hide, on_side):
+    """Return the visible stretches of a stack's borders, their ends and their sides.
+
+    The stack is ``xy`` and ``starts`` front to back (:func:`layer_shadows_kernel`;
+    sides within ``hide`` of a layer in front hidden), ``maps`` (P, 3, 3) each layer's
+    map from the unfolded towel, ``rectangle`` (4, 2) the unfolded towel. Each stretch
+    is labelled with the rectangle's side (0 to 3) that its side, mapped back, lies
+    along within ``on_side`` at both ends, or -1 (a fold). Returns ``(p, q, labels)``.
+    O((P V)^2).
+    """
+    n_layers = starts.shape[0] - 1
+    side, t0, t1 = hidden_stretches_kernel(xy, starts, np.arange(n_layers),
+                                           layer_shadows_kernel(xy, starts, hide), 1e-3)
+    n = side.shape[0]
+    p = np.empty((n, 2))
+    q = np.empty((n, 2))
+    labels = np.full(n, -1, dtype=np.int64)
+    back = np.empty((n_layers, 3, 3))
+    for k in range(n_layers):
+        back[k] = np.linalg.inv(maps[k])
+    ends = np.empty((2, 2))
+    flat = np.empty((2, 2))
+    for i in range(n):
+        k = np.searchsorted(starts, side[i], side="right") - 1
+        nxt = side[i] + 1 if side[i] + 1 < starts[k + 1] else starts[k]
+        ends[0], ends[1] = xy[side[i]], xy[nxt]
+        for c in range(2):
+            d = ends[1, c] - ends[0, c]
+            p[i, c] = ends[0, c] + t0[i] * d
+            q[i, c] = ends[0, c] + t1[i] * d
+        for e in range(2):
+            for c in range(2):
+                flat[e, c] = back[k, c, 0] * ends[e, 0] + back[k, c, 1] * ends[e, 1] \
+                    + back[k, c, 2]
+        for r in range(4):
+            u, v = rectangle[r], rectangle[(r + 1) % 4]
+            length = max(np.hypot(v[0] - u[0], v[1] - u[1]), 1e-12)
+            tx, ty = (v[0] - u[0]) / length, (v[1] - u[1]) / length
+            off = 0.0
+            for e in range(2):
+                off = max(off, abs(tx * (flat[e, 1] - u[1]) - ty * (flat[e, 0] - u[0])))
+            if off <= on_side:
+                labels[i] = r
+                break
+    return p, q, labels
+
+
+@njit(cache=True)
+def first_near_layer_kernel(point, xy, starts, distance):
+    """Return the first layer holding ``point`` or within ``distance`` of it, or -1.
+
+    The layers are ``xy`` and ``starts`` (:func:`layer_shadows_kernel`), each convex.
+    O(V).
+    """
+    for k in range(starts.shape[0] - 1):
+        s, e = starts[k], starts[k + 1]
+        lo, hi, near = np.inf, -np.inf, np.inf
+        for i in range(s, e):
+            a = xy[i]
+            b = xy[s + (i - s + 1) % (e - s)]
+            cross = (b[0] - a[0]) * (point[1] - a[1]) - (b[1] - a[1]) * (point[0] - a[0])
+            lo, hi = min(lo, cross), max(hi, cross)
+            near = min(near, _segment_distance(point[0], point[1], a, b))
+        if lo >= 0.0 or hi <= 0.0 or near <= distance:
+            return k
+    return -1
+
+
+@njit(cache=True)
+def clipped_areas_kernel(xy, starts, clip_xy, clip_starts):
+    """Return the area of each polygon inside each convex polygon, (n, m).
+
+    Polygons ``xy[starts[i]:starts[i + 1]]`` (simple, either way round) clipped by the
+    convex ``clip_xy[clip_starts[j]:clip_starts[j + 1]]`` one half-plane after another
+    (Sutherland-Hodgman: on a concave polygon the result may run back along itself,
+    which adds no area). O(n m K^2) for K corners.
+    """
+    n, m = starts.shape[0] - 1, clip_starts.shape[0] - 1
+    out = np.zeros((n, m))
+    for i in range(n):
+        for j in range(m):
+            part = xy[starts[i]:starts[i + 1]].copy()
+            c0, c1 = clip_starts[j], clip_starts[j + 1]
+            turn = 1.0 if shoelace_kernel(clip_xy[c0:c1]) >= 0.0 else -1.0
+            for r in range(c0, c1):
+                u = clip_xy[r]
+                v = clip_xy[c0 + (r - c0 + 1) % (c1 - c0)]
+                if part.shape[0] == 0:
+                    break
+                # the inner side of the edge u -> v: left of it when anticlockwise
+                normal = np.array([-(v[1] - u[1]) * turn, (v[0] - u[0]) * turn])
+                part = split_convex_kernel(part, u, normal)[0]
+            if part.shape[0] >= 3:
+                out[i, j] = 0.5 * abs(shoelace_kernel(part))
+    return out
 
 
 @njit(cache=True)

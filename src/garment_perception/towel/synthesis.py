@@ -37,6 +37,7 @@ functions take and give the same layers as ``(corners, map)`` pairs.
 from __future__ import annotations
 
 import bisect
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -47,10 +48,12 @@ import shapely
 from garment_perception.towel._folds_nb import (
     agreement_kernel,
     border_share_kernel,
+    clipped_areas_kernel,
+    first_near_layer_kernel,
     flap_orders_agreement_kernel,
     flap_orders_kernel,
     fold_stack_kernel,
-    hidden_stretches_kernel,
+    labelled_stretches_kernel,
     layer_shadows_kernel,
     nearest_segments_kernel,
     overlap_rows_kernel,
@@ -386,20 +389,11 @@ def _visible_stretches(pieces, rectangle: np.ndarray, tolerance: float) -> tuple
     if not len(pieces):
         return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, dtype=np.int64)
     xy, starts, maps, _ = _as_stack(pieces)
-    side, t0, t1 = hidden_stretches_kernel(
-        xy, starts, np.arange(len(starts) - 1),
-        layer_shadows_kernel(xy, starts, float(tolerance)), 1e-3)
-    layer = np.searchsorted(starts, side, side="right") - 1
-    a = xy[side]
-    b = xy[np.where(side + 1 == starts[layer + 1], starts[layer], side + 1)]
-    back = np.linalg.inv(maps)[layer]
-    flat = np.einsum("nij,nsj->nsi", back[:, :2, :2], np.stack([a, b], axis=1)) \
-        + back[:, None, :2, 2]
     # unfolded, a hem lies on its side to rounding: a fold line a hair's breadth from
     # a side (a sliver of a flap) is still a fold
-    labels = _sides_of(flat[:, 0], flat[:, 1], rectangle, 1e-2)
-    d = b - a
-    return a + t0[:, None] * d, a + t1[:, None] * d, labels
+    return labelled_stretches_kernel(xy, starts, maps, np.ascontiguousarray(rectangle,
+                                                                            dtype=np.float64),
+                                     float(tolerance), 1e-2)
 
 
 def _sample(lines, step: float) -> np.ndarray:
@@ -877,10 +871,10 @@ def border_labels(explanation: FoldExplanation, polylines, *, tolerance: float =
     starts, ends, labels = _visible_stretches(explanation.pieces, explanation.rectangle, 0.5)
     if not len(starts) or not len(polylines):
         return [None] * len(polylines)
-    lines = np.array([shapely.LineString(xy) for xy in polylines], dtype=object)
-    # _sample's count of points on each line
-    counts = np.maximum(np.ceil(shapely.length(lines) / step).astype(int), 1) + 1
-    d, nearest = nearest_segments_kernel(_sample(lines, step), starts, ends)
+    # the foldings tied for a towel are read on the same chains: sampled once
+    points, counts = _polyline_samples(tuple(np.asarray(xy, dtype=np.float64).tobytes()
+                                             for xy in polylines), step)
+    d, nearest = nearest_segments_kernel(points, starts, ends)
     out = []
     for at, n in zip(np.cumsum(counts) - counts, counts, strict=True):
         near = d[at:at + n] <= tolerance
@@ -904,6 +898,21 @@ def _polygons(rings) -> np.ndarray:
                                                   [len(r) for r in closed])))
 
 
+@functools.lru_cache(maxsize=8)
+def _polyline_samples(polylines: tuple, step: float) -> tuple:
+    """Return :func:`_sample` of polylines and the count of points on each.
+
+    The polylines are given as the bytes of their (N, 2) float64 points; cached (the
+    arrays returned are read-only).
+    """
+    lines = np.array([shapely.LineString(np.frombuffer(b).reshape(-1, 2))
+                      for b in polylines], dtype=object)
+    counts = np.maximum(np.ceil(shapely.length(lines) / step).astype(int), 1) + 1
+    points = _sample(lines, step)
+    points.flags.writeable = counts.flags.writeable = False
+    return points, counts
+
+
 def layer_halves(explanation: FoldExplanation, polygons, *, overlap: float = 0.5) -> dict:
     """Return the half of the unfolded towel each seen layer lies on.
 
@@ -921,22 +930,35 @@ def layer_halves(explanation: FoldExplanation, polygons, *, overlap: float = 0.5
     """
     G, _, L, _ = explanation.rectangle
     axis = L - G
-    corners = [p for p, _ in explanation.pieces]
-    back = np.linalg.inv(np.array([A[:2, :2] for _, A in explanation.pieces]))
-    shapes = _polygons(corners)
-    areas = shapely.area(shapes)
-    flats = _polygons([(p - A[:2, 2]) @ B.T
-                       for p, (_, A), B in zip(corners, explanation.pieces, back, strict=True)])
-    holding = np.flatnonzero(shapely.distance(shapely.Point(L), flats) <= 1e-3)[:1]
+    xy, starts, maps, _ = _as_stack(explanation.pieces)
+    after = np.arange(1, len(xy) + 1)  # each corner's next one round its layer
+    after[starts[1:] - 1] = starts[:-1]
+    areas = 0.5 * np.abs(np.add.reduceat(xy[:, 0] * xy[after, 1] - xy[after, 0] * xy[:, 1],
+                                         starts[:-1]))
+    # each corner mapped back onto the unfolded towel by its layer's map
+    back = np.linalg.inv(maps)[np.repeat(np.arange(len(maps)), np.diff(starts))]
+    flat = np.ascontiguousarray(np.einsum("nij,nj->ni", back[:, :2, :2], xy)
+                                + back[:, :2, 2])
+    holding = first_near_layer_kernel(np.asarray(L, dtype=np.float64), flat, starts, 1e-3)
+    found = shapely.buffer(_polygons(polygons), 0)
+    # the area of each seen layer inside each piece (a piece is convex): the seen
+    # layer's parts clipped by it, summed
+    parts = shapely.get_parts(found, return_index=True)
+    rings = [shapely.get_coordinates(shapely.get_exterior_ring(q))[:-1] for q in parts[0]]
+    ring_starts = np.zeros(len(rings) + 1, dtype=np.int64)
+    np.cumsum([len(r) for r in rings], out=ring_starts[1:])
+    clipped = clipped_areas_kernel(np.concatenate(rings) if rings else np.zeros((0, 2)),
+                                   ring_starts, xy, starts)
     out = {}
-    for i, found in enumerate(shapely.buffer(_polygons(polygons), 0)):
-        if found.area <= 0:
+    for i, seen in enumerate(found):
+        if seen.area <= 0:
             continue
-        both = shapely.area(shapely.intersection(found, shapes))
-        k = int(np.argmax(both / (found.area + areas - both)))  # intersection over union
-        if both[k] < overlap * found.area:
+        both = clipped[parts[1] == i].sum(axis=0)
+        k = int(np.argmax(both / (seen.area + areas - both)))  # intersection over union
+        if both[k] < overlap * seen.area:
             continue
-        c = np.asarray(flats[k].centroid.coords[0]) - G
-        out[i] = "diagonal" if k in holding else \
+        c = shapely.get_coordinates(shapely.centroid(shapely.Polygon(
+            flat[starts[k]:starts[k + 1]])))[0] - G
+        out[i] = "diagonal" if k == holding else \
             "left" if axis[0] * c[1] - axis[1] * c[0] > 0 else "right"
     return out
