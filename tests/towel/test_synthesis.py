@@ -188,6 +188,28 @@ def _fold_all(stack, lines, fronts):
     return stack
 
 
+def test_a_seen_layer_s_area_inside_each_piece_is_the_overlay_s():
+    # seen layers (triangles to pentagons, concave ones too) clipped by convex pieces:
+    # the same areas as GEOS's intersection
+    from garment_perception.towel._folds_nb import clipped_areas_kernel
+    from garment_perception.towel.synthesis import _as_stack
+
+    rng = np.random.default_rng(11)
+    for _ in range(40):
+        seen = [rng.uniform(0, 100, (rng.integers(3, 6), 2)) for _ in range(3)]
+        seen = [np.asarray(shapely.get_coordinates(q.exterior))[:-1] for q in
+                (shapely.Polygon(r).buffer(0) for r in seen) if isinstance(q, shapely.Polygon)
+                and q.area > 0]
+        pieces = [np.asarray(shapely.convex_hull(shapely.multipoints(
+            rng.uniform(0, 100, (6, 2)))).exterior.coords)[:-1] for _ in range(4)]
+        xy, starts, _, _ = _as_stack([(r, np.eye(3)) for r in seen])
+        clip_xy, clip_starts, _, _ = _as_stack([(r, np.eye(3)) for r in pieces])
+        areas = clipped_areas_kernel(xy, starts, clip_xy, clip_starts)
+        expected = [[shapely.intersection(shapely.Polygon(a), shapely.Polygon(b)).area
+                     for b in pieces] for a in seen]
+        assert areas == pytest.approx(np.array(expected).reshape(areas.shape), abs=1e-9)
+
+
 def test_a_fold_through_corners_on_its_line_to_rounding_loses_nothing():
     # a stack met on a held-out towel (three folds through G): G is a corner of every
     # layer, twice in one, a hair's breadth off the next fold line on either side;
