@@ -753,11 +753,13 @@ def overlap_rows_kernel(xy, starts, outline_xs, outline_offsets, first_row):
 
 
 @njit(cache=True)
-def border_share_kernel(points, xy, starts, tolerance):
+def border_share_kernel(points, xy, starts, tolerance, at_least):
     """Return the share of ``points`` within ``tolerance`` of some layer's side.
 
     The stack is ``xy`` and ``starts`` as in :func:`layer_shadows_kernel`; every
-    side counts, hidden or not. O(m V) for m points.
+    side counts, hidden or not. 0 as soon as the share ``s`` is sure to leave
+    ``2 s / (1 + s)`` (the agreement it bounds) short of ``at_least``. O(m V) for m
+    points.
     """
     a = np.empty_like(xy)
     b = np.empty_like(xy)
@@ -768,4 +770,5 @@ def border_share_kernel(points, xy, starts, tolerance):
             b[j] = xy[s + (j - s + 1) % (e - s)]
     if points.shape[0] == 0:
         return 0.0
-    return np.mean(near_distances_kernel(points, a, b, tolerance) <= tolerance)
+    near, whole = _near_distances_while(points, a, b, tolerance, 1.0, at_least)
+    return np.mean(near <= tolerance) if whole else 0.0

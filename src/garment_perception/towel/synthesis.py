@@ -594,7 +594,7 @@ def _leave_rays_along(sequences: np.ndarray, headings: np.ndarray, sides: tuple,
         keep = np.cos(fold) * lowest[1] - np.sin(fold) * lowest[0]
         rays = np.where(np.sin(rays - fold) * keep < -1e-9, 2 * fold - rays, rays)
         rays = np.hstack([rays, fold, fold + np.pi])
-    off = np.angle(np.exp(1j * (headings[None, :, None] - rays[:, None, :])))
+    off = np.remainder(headings[None, :, None] - rays[:, None, :] + np.pi, 2 * np.pi) - np.pi
     return np.abs(off).min(axis=2).max(axis=1, initial=0.0) <= tolerance
 
 
@@ -619,11 +619,7 @@ def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
     return out
 
 
-def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
-             max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97,
-             at_least: float = 0.0, hidden_folds: bool = False,
-             ray_tolerance: float = np.radians(2.0), outline=None,
-             budget: int | None = None):
+def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, **options):
     """Fold the unfolded towel every way the chains at G allow, and score each folding.
 
     Parameters
@@ -685,6 +681,21 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     drawn and compared (O((P V)^2 + m s + n r) each: :func:`visible_borders` and
     :func:`border_agreement`, compiled).
     """
+    yield from _foldings(seen, grasp_xy, lowest_xy, side_heading, headings, **options)
+
+
+def _foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
+              max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97,
+              at_least: float = 0.0, hidden_folds: bool = False,
+              ray_tolerance: float = np.radians(2.0), outline=None,
+              budget: int | None = None, tried: dict | None = None):
+    """:func:`foldings`, taking what a sequence of fold lines showed from ``tried``.
+
+    ``tried`` maps each sequence a search on the same edges with the same options
+    (``hidden_folds`` aside) tried to what it yielded; the sequences tried here are
+    added to it.
+    """
+    tried = {} if tried is None else tried
     G = np.asarray(grasp_xy, dtype=np.float64)
     L = np.asarray(lowest_xy, dtype=np.float64)
     rectangle = unfolded_rectangle(G, L, side_heading)
@@ -713,6 +724,32 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                 return None
         return stacks[key]
 
+    def shown(lines, names):  # the ways the flaps of a sequence went that agree
+        shape = fold(lines, names, [True] * len(lines))  # the same outline either way
+        if shape is None:
+            return
+        # the flap order moves the layers, not their borders: the share of the edges
+        # seen that lie on some border caps the agreement of every order
+        xy, starts, _, ids = shape
+        on = border_share_kernel(seen_points, xy, starts, tolerance, at_least)
+        if 2 * on / (1 + on) < at_least or not gate.passes(xy, starts):
+            return
+        # every flap order stacks the same layers (each is cut the same way whichever
+        # side its flaps went): where each one would hide each other's sides is worked
+        # out once, and every order is drawn from it
+        scores, residuals = flap_orders_agreement_kernel(
+            xy, starts, flap_orders_kernel(start[3], ids, len(lines)),
+            layer_shadows_kernel(xy, starts, 0.5), seen_points, seen_a, seen_b,
+            tolerance, 2.0, at_least)
+        for m, fronts in enumerate(itertools.product((True, False), repeat=len(lines))):
+            for back, turned in enumerate((False, True)):
+                if scores[m, back] < at_least:
+                    continue
+                pieces = _as_pieces(fold(lines, names, fronts))
+                yield FoldExplanation(rectangle, tuple(lines), fronts, turned,
+                                      tuple(pieces[::-1] if turned else pieces),
+                                      float(scores[m, back]), float(residuals[m, back]))
+
     sides = tuple(float(np.arctan2(*(rectangle[k] - G)[::-1])) for k in (1, 3))
     headings = np.asarray(headings, float)
     levels = _line_sequences(headings, tuple(outer), L - G, max_folds,
@@ -732,32 +769,10 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
                     if budget <= 0:
                         return
                     budget -= 1
-                shape = fold(lines, names, [True] * len(lines))  # the same outline either way
-                if shape is None:
-                    continue
-                # the flap order moves the layers, not their borders: the share of the
-                # edges seen that lie on some border caps the agreement of every order
-                xy, starts, _, ids = shape
-                on = border_share_kernel(seen_points, xy, starts, tolerance)
-                if 2 * on / (1 + on) < at_least or not gate.passes(xy, starts):
-                    continue
-                # every flap order stacks the same layers (each is cut the same way
-                # whichever side its flaps went): where each one would hide each
-                # other's sides is worked out once, and every order is drawn from it
-                scores, residuals = flap_orders_agreement_kernel(
-                    xy, starts, flap_orders_kernel(start[3], ids, len(lines)),
-                    layer_shadows_kernel(xy, starts, 0.5), seen_points, seen_a, seen_b,
-                    tolerance, 2.0, at_least)
-                for m, fronts in enumerate(itertools.product((True, False),
-                                                             repeat=len(lines))):
-                    for back, turned in enumerate((False, True)):
-                        if scores[m, back] < at_least:
-                            continue
-                        pieces = _as_pieces(fold(lines, names, fronts))
-                        yield FoldExplanation(rectangle, tuple(lines), fronts, turned,
-                                              tuple(pieces[::-1] if turned else pieces),
-                                              float(scores[m, back]),
-                                              float(residuals[m, back]))
+                key = tuple(names)
+                if key not in tried:
+                    tried[key] = list(shown(lines, names))
+                yield from tried[key]
 
 
 def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *,
@@ -822,10 +837,12 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     # fold lines hidden behind a flap are tried only when the lines seen explain the
     # edges less than well: they triple the search, and most towels show their fold
     # lines at G (the second search holds the first's sequences)
+    tried = {}  # the second search holds the first one's sequences: not folded again
     for hidden in (False, True):
         found, perfect = [], None
-        for e in foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
-                          at_least=agreement - tie, hidden_folds=hidden, **options):
+        for e in _foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
+                           at_least=agreement - tie, hidden_folds=hidden, tried=tried,
+                           **options):
             # the foldings come with ever more folds through G: once one shows every
             # edge exactly, none after it can beat it or tie with as few folds
             if perfect is not None and sum(np.hypot(*(p - G)) < 1e-9
