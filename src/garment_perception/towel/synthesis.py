@@ -817,7 +817,7 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     reaches ``confident`` within ``near`` pixels is the search run again with fold
     lines hidden behind a flap as well (:func:`foldings` with ``hidden_folds=True``,
     about three times as many sequences per earlier fold), and its best kept. That
-    second search folds the first one's sequences again.
+    second search holds the first one's sequences and takes what they showed from it.
 
     Examples
     --------
@@ -836,8 +836,8 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     seen = list(seen)
     # fold lines hidden behind a flap are tried only when the lines seen explain the
     # edges less than well: they triple the search, and most towels show their fold
-    # lines at G (the second search holds the first's sequences)
-    tried = {}  # the second search holds the first one's sequences: not folded again
+    # lines at G (the second search holds the first's sequences: not folded again)
+    tried = {}
     for hidden in (False, True):
         found, perfect = [], None
         for e in _foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
