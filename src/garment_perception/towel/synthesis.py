@@ -888,9 +888,19 @@ def border_labels(explanation: FoldExplanation, polylines, *, tolerance: float =
     starts, ends, labels = _visible_stretches(explanation.pieces, explanation.rectangle, 0.5)
     if not len(starts) or not len(polylines):
         return [None] * len(polylines)
-    # the foldings tied for a towel are read on the same chains: sampled once
-    points, counts = _polyline_samples(tuple(np.asarray(xy, dtype=np.float64).tobytes()
-                                             for xy in polylines), step)
+    # the foldings tied for a towel are read on the same chains, and many show the same
+    # borders: the chains are sampled once and each set of borders is read once
+    return list(_labels_along(np.c_[starts, ends, labels].tobytes(), tuple(
+        np.asarray(xy, dtype=np.float64).tobytes() for xy in polylines), tolerance, step))
+
+
+@functools.lru_cache(maxsize=64)
+def _labels_along(borders: bytes, polylines: tuple, tolerance: float, step: float) -> tuple:
+    """:func:`border_labels` of borders (bytes of rows ``x0, y0, x1, y1, label``)."""
+    borders = np.frombuffer(borders).reshape(-1, 5)
+    starts, ends = np.ascontiguousarray(borders[:, :2]), np.ascontiguousarray(borders[:, 2:4])
+    labels = borders[:, 4].astype(np.int64)
+    points, counts = _polyline_samples(polylines, step)
     d, nearest = nearest_segments_kernel(points, starts, ends)
     out = []
     for at, n in zip(np.cumsum(counts) - counts, counts, strict=True):
@@ -901,7 +911,7 @@ def border_labels(explanation: FoldExplanation, polylines, *, tolerance: float =
         # the majority, the least label of those tied (labels from FOLD_LINE = -1 up)
         votes = np.bincount(labels[nearest[at:at + n][near]] - FOLD_LINE)
         out.append(int(np.argmax(votes)) + FOLD_LINE)
-    return out
+    return tuple(out)
 
 
 def _polygons(rings) -> np.ndarray:
@@ -928,6 +938,27 @@ def _polyline_samples(polylines: tuple, step: float) -> tuple:
     points = _sample(lines, step)
     points.flags.writeable = counts.flags.writeable = False
     return points, counts
+
+
+@functools.lru_cache(maxsize=8)
+def _seen_layers(polygons: tuple) -> tuple:
+    """Return seen layers (the bytes of their (K, 2) float64 corners) made valid.
+
+    As ``(areas, xy, starts, part_of)``: each layer's area, and the outer rings of its
+    parts (a layer whose outline crosses itself falls apart) as a stack, each part's
+    layer in ``part_of``. Cached: the foldings tied for a towel are compared with the
+    same layers (the arrays returned are read-only).
+    """
+    found = shapely.buffer(_polygons([np.frombuffer(b).reshape(-1, 2) for b in polygons]), 0)
+    parts, part_of = shapely.get_parts(found, return_index=True)
+    rings = [shapely.get_coordinates(shapely.get_exterior_ring(q))[:-1] for q in parts]
+    starts = np.zeros(len(rings) + 1, dtype=np.int64)
+    np.cumsum([len(r) for r in rings], out=starts[1:])
+    out = (shapely.area(found), np.concatenate(rings) if rings else np.zeros((0, 2)),
+           starts, part_of)
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def layer_halves(explanation: FoldExplanation, polygons, *, overlap: float = 0.5) -> dict:
@@ -957,22 +988,18 @@ def layer_halves(explanation: FoldExplanation, polygons, *, overlap: float = 0.5
     flat = np.ascontiguousarray(np.einsum("nij,nj->ni", back[:, :2, :2], xy)
                                 + back[:, :2, 2])
     holding = first_near_layer_kernel(np.asarray(L, dtype=np.float64), flat, starts, 1e-3)
-    found = shapely.buffer(_polygons(polygons), 0)
     # the area of each seen layer inside each piece (a piece is convex): the seen
     # layer's parts clipped by it, summed
-    parts = shapely.get_parts(found, return_index=True)
-    rings = [shapely.get_coordinates(shapely.get_exterior_ring(q))[:-1] for q in parts[0]]
-    ring_starts = np.zeros(len(rings) + 1, dtype=np.int64)
-    np.cumsum([len(r) for r in rings], out=ring_starts[1:])
-    clipped = clipped_areas_kernel(np.concatenate(rings) if rings else np.zeros((0, 2)),
-                                   ring_starts, xy, starts)
+    seen_areas, rings, ring_starts, part_of = _seen_layers(tuple(
+        np.asarray(r, dtype=np.float64).tobytes() for r in polygons))
+    clipped = clipped_areas_kernel(rings, ring_starts, xy, starts)
     out = {}
-    for i, seen in enumerate(found):
-        if seen.area <= 0:
+    for i, seen in enumerate(seen_areas):
+        if seen <= 0:
             continue
-        both = clipped[parts[1] == i].sum(axis=0)
-        k = int(np.argmax(both / (seen.area + areas - both)))  # intersection over union
-        if both[k] < overlap * seen.area:
+        both = clipped[part_of == i].sum(axis=0)
+        k = int(np.argmax(both / (seen + areas - both)))  # intersection over union
+        if both[k] < overlap * seen:
             continue
         c = shapely.get_coordinates(shapely.centroid(shapely.Polygon(
             flat[starts[k]:starts[k + 1]])))[0] - G
