@@ -323,8 +323,9 @@ def test_bench_towel_times_each_frame_by_its_fastest_pass_beside_an_opencv_basel
     twice = run_towel_benchmark(FIXTURES, repeat=2)
     assert once["per_towel"] == twice["per_towel"]  # the answers do not change
     assert twice["repeat"] == 2 and twice["baseline_ms_per_frame"] > 0
-    assert twice["ratio_to_baseline"] > 0
-    assert run_towel_benchmark(FIXTURES, from_graph=True)["ratio_to_baseline"] is None
+    assert 0 < twice["ratio_to_baseline"] <= twice["ratio_to_baseline_p95"]
+    graphs = run_towel_benchmark(FIXTURES, from_graph=True)
+    assert graphs["ratio_to_baseline"] is None and graphs["ratio_to_baseline_p95"] is None
 
 
 def test_a_corner_of_cloth_measures_a_right_angle_in_3d_on_a_tilted_towel():

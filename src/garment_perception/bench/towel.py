@@ -530,10 +530,11 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         :func:`_fold_counts`),
         ``ms_per_frame`` (median over the samples of each one's fastest run),
         ``ms_per_frame_p95`` and ``ms_per_frame_max`` (the slow tail of the same),
-        ``ms_per_stage``, ``baseline_ms_per_frame`` and ``ratio_to_baseline`` (from
-        depth: :func:`opencv_baseline_seconds` on the same frames, and the median of
-        each frame's analysis time over it, which stays put when the machine slows
-        down; None from graphs), ``repeat``, ``per_towel``, ``skipped`` (not held by a corner)
+        ``ms_per_stage``, ``baseline_ms_per_frame``, ``ratio_to_baseline`` and
+        ``ratio_to_baseline_p95`` (from depth: :func:`opencv_baseline_seconds` on the
+        same frames, and the median and 95th percentile of each frame's analysis time
+        over it, which stay put when the machine slows down; None from graphs),
+        ``repeat``, ``per_towel``, ``skipped`` (not held by a corner)
         and ``failures``.
     """
     from garment_perception.imaging.depth import depth_to_metres
@@ -603,7 +604,6 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     chains = sum(r["grasp_chains"] for r in rows)
     stages = list(timings[0]) if timings else []
     searched = params or TopologyParameters()
-    searched = params or TopologyParameters()
     return {
         "n": n, "from_graph": from_graph, "noisy": noisy and not from_graph,
         "with_kinds": with_kinds and from_graph, "repeat": max(1, int(repeat)),
@@ -640,6 +640,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "ms_per_stage": {k: 1000 * float(np.median([t[k] for t in timings])) for k in stages},
         "baseline_ms_per_frame": 1000 * float(np.median(baselines)) if baselines else None,
         "ratio_to_baseline": float(np.median(ratios)) if ratios else None,
+        "ratio_to_baseline_p95": float(np.percentile(ratios, 95)) if ratios else None,
         **_arrangement_counts(rows), **_fold_counts(rows),
         "per_towel": rows, "skipped": skipped, "failures": failures,
     }

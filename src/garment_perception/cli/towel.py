@@ -159,7 +159,8 @@ def bench_towel(
          f"view {100 * r['neighbour_visible_rate']:.1f}%)")
     baseline = "" if r["ratio_to_baseline"] is None else \
         (f"; {r['ratio_to_baseline']:.1f} times OpenCV's blur, Canny and Hough on the frame, "
-         f"{r['baseline_ms_per_frame']:.2f} ms")
+         f"{r['baseline_ms_per_frame']:.2f} ms, {r['ratio_to_baseline_p95']:.1f} times at the "
+         "95th percentile")
     premise = "" if r["lowest_is_corner"] is None else \
         (f" (of the {r['lowest_is_corner']} whose lowest point is the opposite corner, "
          f"{r['topology_correct_lowest_is_corner']})")
