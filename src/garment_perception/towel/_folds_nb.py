@@ -627,6 +627,11 @@ def shown_agreement_kernel(xy, starts, order, shadows, seen_points, seen_a, seen
             a[i, c] = xy[side[i], c] + t0[i] * d
             b[i, c] = xy[side[i], c] + t1[i] * d
         count[i] = max(int(np.ceil(np.hypot(b[i, 0] - a[i, 0], b[i, 1] - a[i, 1]) / step)), 1)
+    # the edges seen first: of the two shares, theirs falls short most often
+    near_seen, whole = _near_distances_while(seen_points, a, b, tolerance, 1.0, at_least)
+    if not whole:
+        return -1.0, tolerance
+    seen_share = np.mean(near_seen <= tolerance)
     points = np.empty((int(count.sum() + n), 2))
     at = 0
     for i in range(n):
@@ -635,11 +640,6 @@ def shown_agreement_kernel(xy, starts, order, shadows, seen_points, seen_a, seen
             points[at, 0] = a[i, 0] + t * (b[i, 0] - a[i, 0])
             points[at, 1] = a[i, 1] + t * (b[i, 1] - a[i, 1])
             at += 1
-    # the edges seen first: of the two shares, theirs falls short most often
-    near_seen, whole = _near_distances_while(seen_points, a, b, tolerance, 1.0, at_least)
-    if not whole:
-        return -1.0, tolerance
-    seen_share = np.mean(near_seen <= tolerance)
     near_shown, whole = _near_distances_while(points, seen_a, seen_b, tolerance, seen_share,
                                               at_least)
     if not whole:

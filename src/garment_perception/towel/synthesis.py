@@ -619,6 +619,22 @@ def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
     return out
 
 
+def _search_setup(seen: list, G, L, side_heading: float, outline, outline_iou: float,
+                  tolerance: float) -> tuple | None:
+    """Return what a search of :func:`foldings` works out first (None: no outline)."""
+    rectangle = unfolded_rectangle(G, L, side_heading)
+    outline = _outline(seen) if outline is None else outline
+    if outline.is_empty or outline.area <= 0:
+        return None
+    # the gate compares areas: the half-pixel steps of a traced mask's outline change
+    # its area by a few square pixels in a hundred thousand, and cost the overlay most
+    # of its time
+    gate = _OutlineGate(outline.simplify(0.5), outline_iou)
+    stacks = {(): _as_stack([(rectangle, np.eye(3))])}  # after each (line, way) tried
+    return (rectangle, gate, _sample(seen, 2.0),  # border_agreement's own samples
+            *_segments(seen), _lower_lines(outline, seen, G, L, tolerance), stacks, {})
+
+
 def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, **options):
     """Fold the unfolded towel every way the chains at G allow, and score each folding.
 
@@ -688,30 +704,24 @@ def _foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer
               max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97,
               at_least: float = 0.0, hidden_folds: bool = False,
               ray_tolerance: float = np.radians(2.0), outline=None,
-              budget: int | None = None, tried: dict | None = None):
-    """:func:`foldings`, taking what a sequence of fold lines showed from ``tried``.
+              budget: int | None = None, memo: dict | None = None):
+    """:func:`foldings`, sharing what it works out with other searches in ``memo``.
 
-    ``tried`` maps each sequence a search on the same edges with the same options
-    (``hidden_folds`` aside) tried to what it yielded; the sequences tried here are
-    added to it.
+    Searches on the same edges with the same options (``hidden_folds`` aside) given
+    the same ``memo`` work out the search's setup (the unfolded towel, the gate, the
+    points sampled, the lower fold lines) once, fold each sequence of fold lines once
+    and take what a sequence one of them tried showed from it.
     """
-    tried = {} if tried is None else tried
     G = np.asarray(grasp_xy, dtype=np.float64)
     L = np.asarray(lowest_xy, dtype=np.float64)
-    rectangle = unfolded_rectangle(G, L, side_heading)
-    seen = list(seen)
-    outline = _outline(seen) if outline is None else outline
-    if outline.is_empty or outline.area <= 0:
+    memo = {} if memo is None else memo
+    if "setup" not in memo:
+        memo["setup"] = _search_setup(list(seen), G, L, side_heading, outline, outline_iou,
+                                      tolerance)
+    if memo["setup"] is None:
         return
-    # the gate below compares areas: the half-pixel steps of a traced mask's outline
-    # change its area by a few square pixels in a hundred thousand, and cost the
-    # overlay most of its time
-    gate = _OutlineGate(outline.simplify(0.5), outline_iou)
-    start = _as_stack([(rectangle, np.eye(3))])
-    seen_points = _sample(seen, 2.0)  # border_agreement's own samples
-    seen_a, seen_b = _segments(seen)
-    lowers = _lower_lines(outline, seen, G, L, tolerance)
-    stacks = {(): start}  # the folded stack after each sequence of (line, way) tried
+    rectangle, gate, seen_points, seen_a, seen_b, lowers, stacks, tried = memo["setup"]
+    start = stacks[()]
 
     def fold(lines, names, fronts):
         key = ()
@@ -837,11 +847,11 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
     # fold lines hidden behind a flap are tried only when the lines seen explain the
     # edges less than well: they triple the search, and most towels show their fold
     # lines at G (the second search holds the first's sequences: not folded again)
-    tried = {}
+    memo = {}
     for hidden in (False, True):
         found, perfect = [], None
         for e in _foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
-                           at_least=agreement - tie, hidden_folds=hidden, tried=tried,
+                           at_least=agreement - tie, hidden_folds=hidden, memo=memo,
                            **options):
             # the foldings come with ever more folds through G: once one shows every
             # edge exactly, none after it can beat it or tie with as few folds
