@@ -40,6 +40,7 @@ import bisect
 import functools
 import itertools
 import math
+import typing
 from dataclasses import dataclass
 
 import numpy as np
@@ -619,8 +620,59 @@ def _lower_lines(outline, seen, grasp: np.ndarray, lowest: np.ndarray,
     return out
 
 
+class _Found(typing.NamedTuple):
+    """A way the flaps of a sequence of fold lines went that agrees (not yet folded)."""
+
+    folds: tuple
+    names: tuple
+    to_front: tuple
+    turned: bool
+    agreement: float
+    residual: float
+
+
+@dataclass
+class _Search:
+    """What the searches of :func:`foldings` on the same edges share.
+
+    The unfolded towel, the outline gate, the edges seen sampled and as segments, the
+    lower fold lines, the stack folded after each sequence of (line, way) tried, and
+    what each sequence of fold lines tried showed.
+    """
+
+    rectangle: np.ndarray
+    G: np.ndarray
+    L: np.ndarray
+    gate: _OutlineGate
+    seen_points: np.ndarray
+    seen_a: np.ndarray
+    seen_b: np.ndarray
+    lowers: list
+    stacks: dict
+    tried: dict
+
+    def stack(self, lines, names, fronts) -> tuple | None:
+        """Return the stack folded along ``lines`` each way ``fronts`` says, or None."""
+        key = ()
+        for (p, d), name, front in zip(lines, names, fronts, strict=True):
+            last, key = key, (*key, name, front)
+            if key not in self.stacks:  # sequences share their first folds: fold once
+                self.stacks[key] = _fold(self.stacks[last], p, d,
+                                         self.G if name[0] == "lower" else self.L, front)
+            if self.stacks[key] is None:
+                return None
+        return self.stacks[key]
+
+    def explanation(self, found: _Found) -> FoldExplanation:
+        """Return a way the flaps went that agrees, folded."""
+        pieces = _as_pieces(self.stack(found.folds, found.names, found.to_front))
+        return FoldExplanation(self.rectangle, found.folds, found.to_front, found.turned,
+                               tuple(pieces[::-1] if found.turned else pieces),
+                               found.agreement, found.residual)
+
+
 def _search_setup(seen: list, G, L, side_heading: float, outline, outline_iou: float,
-                  tolerance: float) -> tuple | None:
+                  tolerance: float) -> _Search | None:
     """Return what a search of :func:`foldings` works out first (None: no outline)."""
     rectangle = unfolded_rectangle(G, L, side_heading)
     outline = _outline(seen) if outline is None else outline
@@ -629,10 +681,10 @@ def _search_setup(seen: list, G, L, side_heading: float, outline, outline_iou: f
     # the gate compares areas: the half-pixel steps of a traced mask's outline change
     # its area by a few square pixels in a hundred thousand, and cost the overlay most
     # of its time
-    gate = _OutlineGate(outline.simplify(0.5), outline_iou)
-    stacks = {(): _as_stack([(rectangle, np.eye(3))])}  # after each (line, way) tried
-    return (rectangle, gate, _sample(seen, 2.0),  # border_agreement's own samples
-            *_segments(seen), _lower_lines(outline, seen, G, L, tolerance), stacks, {})
+    return _Search(rectangle, G, L, _OutlineGate(outline.simplify(0.5), outline_iou),
+                   _sample(seen, 2.0),  # border_agreement's own samples
+                   *_segments(seen), _lower_lines(outline, seen, G, L, tolerance),
+                   {(): _as_stack([(rectangle, np.eye(3))])}, {})
 
 
 def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, **options):
@@ -697,7 +749,10 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, **options
     drawn and compared (O((P V)^2 + m s + n r) each: :func:`visible_borders` and
     :func:`border_agreement`, compiled).
     """
-    yield from _foldings(seen, grasp_xy, lowest_xy, side_heading, headings, **options)
+    memo = {}
+    for found in _foldings(seen, grasp_xy, lowest_xy, side_heading, headings, memo=memo,
+                           **options):
+        yield memo["setup"].explanation(found)
 
 
 def _foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
@@ -720,19 +775,10 @@ def _foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer
                                       tolerance)
     if memo["setup"] is None:
         return
-    rectangle, gate, seen_points, seen_a, seen_b, lowers, stacks, tried = memo["setup"]
-    start = stacks[()]
-
-    def fold(lines, names, fronts):
-        key = ()
-        for (p, d), name, front in zip(lines, names, fronts, strict=True):
-            last, key = key, (*key, name, front)
-            if key not in stacks:  # sequences share their first folds: fold those once
-                stacks[key] = _fold(stacks[last], p, d, G if name[0] == "lower" else L,
-                                    front)
-            if stacks[key] is None:
-                return None
-        return stacks[key]
+    search = memo["setup"]
+    rectangle, gate, lowers, tried = search.rectangle, search.gate, search.lowers, search.tried
+    seen_points, seen_a, seen_b = search.seen_points, search.seen_a, search.seen_b
+    fold = search.stack
 
     def shown(lines, names):  # the ways the flaps of a sequence went that agree
         shape = fold(lines, names, [True] * len(lines))  # the same outline either way
@@ -746,19 +792,16 @@ def _foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer
             return
         # every flap order stacks the same layers (each is cut the same way whichever
         # side its flaps went): where each one would hide each other's sides is worked
-        # out once, and every order is drawn from it
+        # out once, and every order is drawn from it (and folded only when asked for)
         scores, residuals = flap_orders_agreement_kernel(
-            xy, starts, flap_orders_kernel(start[3], ids, len(lines)),
+            xy, starts, flap_orders_kernel(search.stacks[()][3], ids, len(lines)),
             layer_shadows_kernel(xy, starts, 0.5), seen_points, seen_a, seen_b,
             tolerance, 2.0, at_least)
         for m, fronts in enumerate(itertools.product((True, False), repeat=len(lines))):
             for back, turned in enumerate((False, True)):
-                if scores[m, back] < at_least:
-                    continue
-                pieces = _as_pieces(fold(lines, names, fronts))
-                yield FoldExplanation(rectangle, tuple(lines), fronts, turned,
-                                      tuple(pieces[::-1] if turned else pieces),
-                                      float(scores[m, back]), float(residuals[m, back]))
+                if scores[m, back] >= at_least:
+                    yield _Found(tuple(lines), tuple(names), fronts, turned,
+                                 float(scores[m, back]), float(residuals[m, back]))
 
     sides = tuple(float(np.arctan2(*(rectangle[k] - G)[::-1])) for k in (1, 3))
     headings = np.asarray(headings, float)
@@ -870,7 +913,8 @@ def explain_by_folds(seen, grasp_xy, lowest_xy, side_heading: float, headings, *
                 and len(e.folds) == len(found[0].folds)]
         closest = min(e.residual for e in best)
         if hidden or (found[0].agreement >= confident and closest <= near):
-            return tuple(e for e in best if e.residual <= closest + residual_tie)
+            return tuple(memo["setup"].explanation(e) for e in best
+                         if e.residual <= closest + residual_tie)
     return ()
 
 
