@@ -401,6 +401,31 @@ def test_a_fold_line_hidden_behind_the_flap_in_front_is_found_from_its_flap_s_si
             assert np.degrees(np.arccos(min(abs(u @ d) / np.hypot(*d), 1.0))) < 0.5
 
 
+def test_the_second_search_shows_what_it_would_alone_when_it_takes_from_the_first():
+    # the search with hidden fold lines takes what the first search's sequences showed
+    # from it: the same foldings, in the same order, as the same search run alone
+    from garment_perception.towel.synthesis import _foldings
+
+    R = unfolded_rectangle(G, L, SIDE)
+    stack = _flat(R)
+    stack = fold_stack(stack, G, R[1] + 0.6 * (R[2] - R[1]) - G, keep_xy=L, to_front=True)
+    seen = _seen(stack, R)
+    heads, outer = _chains_at_g(seen)
+    options = dict(outer=outer, max_folds=2, at_least=0.5)
+    memo, alone_memo = {}, {}
+    first = list(_foldings(seen, G, L, SIDE, heads, memo=memo, **options))
+    tried_first = len(memo["setup"].tried)
+    shared = list(_foldings(seen, G, L, SIDE, heads, hidden_folds=True, memo=memo,
+                            **options))
+    alone = list(_foldings(seen, G, L, SIDE, heads, hidden_folds=True, memo=alone_memo,
+                           **options))
+    assert first and [(f.names, f.to_front, f.turned, f.agreement, f.residual)
+                      for f in shared] == [(f.names, f.to_front, f.turned, f.agreement,
+                                            f.residual) for f in alone]
+    # the sequences the first search tried were not tried again
+    assert len(memo["setup"].tried) < tried_first + len(alone_memo["setup"].tried)
+
+
 def test_the_creases_are_the_fold_lines_laid_flat_on_the_towel():
     R = unfolded_rectangle(G, L, SIDE)
     # the second fold line runs across the first flap too (four layers)
