@@ -522,21 +522,7 @@ def near_distances_kernel(points, a, b, tolerance):
     segments whose bounding box lies farther away are skipped, so the distance is not
     known there). O(m n) for m points and n segments.
     """
-    n = a.shape[0]
-    lo_x = np.minimum(a[:, 0], b[:, 0]) - tolerance
-    hi_x = np.maximum(a[:, 0], b[:, 0]) + tolerance
-    lo_y = np.minimum(a[:, 1], b[:, 1]) - tolerance
-    hi_y = np.maximum(a[:, 1], b[:, 1]) + tolerance
-    out = np.full(points.shape[0], 2.0 * tolerance + 1.0)
-    for p in range(points.shape[0]):
-        x, y = points[p, 0], points[p, 1]
-        best = out[p]
-        for i in range(n):
-            if x < lo_x[i] or x > hi_x[i] or y < lo_y[i] or y > hi_y[i]:
-                continue
-            best = min(best, _segment_distance(x, y, a[i], b[i]))
-        out[p] = best
-    return out
+    return _near_distances_while(points, a, b, tolerance, 1.0, -np.inf)[0]
 
 
 @njit(cache=True)
