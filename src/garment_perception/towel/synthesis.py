@@ -687,7 +687,11 @@ def _search_setup(seen: list, G, L, side_heading: float, outline, outline_iou: f
                    {(): _as_stack([(rectangle, np.eye(3))])}, {})
 
 
-def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, **options):
+def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer: tuple,
+             max_folds: int = 3, tolerance: float = 2.0, outline_iou: float = 0.97,
+             at_least: float = 0.0, hidden_folds: bool = False,
+             ray_tolerance: float = np.radians(2.0), outline=None,
+             budget: int | None = None):
     """Fold the unfolded towel every way the chains at G allow, and score each folding.
 
     Parameters
@@ -746,12 +750,17 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, **options
     For k chains at ``G`` and f folds, at most ``2 (2k)(4k)...(2^(f-1) k)`` line
     sequences are folded (O(f P V) each, P layers of V corners), and ``2^(f+1)`` flap
     orders of the few whose borders hold the edges seen and whose outline matches are
-    drawn and compared (O((P V)^2 + m s + n r) each: :func:`visible_borders` and
-    :func:`border_agreement`, compiled).
+    drawn and compared, in one compiled call: where each layer comes near each other's
+    sides once (O((P V)^2)), then each order's visible borders and their agreement
+    with the m points seen (O(P^2 V log P + m s + n r), stopped once sure to fall
+    short of ``at_least``). Only the orders yielded are folded each way.
     """
     memo = {}
-    for found in _foldings(seen, grasp_xy, lowest_xy, side_heading, headings, memo=memo,
-                           **options):
+    for found in _foldings(seen, grasp_xy, lowest_xy, side_heading, headings, outer=outer,
+                           max_folds=max_folds, tolerance=tolerance,
+                           outline_iou=outline_iou, at_least=at_least,
+                           hidden_folds=hidden_folds, ray_tolerance=ray_tolerance,
+                           outline=outline, budget=budget, memo=memo):
         yield memo["setup"].explanation(found)
 
 
