@@ -1039,6 +1039,8 @@ def layer_halves(explanation: FoldExplanation, polygons, *, overlap: float = 0.5
         ``"diagonal"``; layers that match no piece (a region of several layers' visible
         parts, not a layer of the folding) are left out.
     """
+    if not explanation.pieces or not len(polygons):
+        return {}
     G, _, L, _ = explanation.rectangle
     axis = L - G
     xy, starts, maps, _ = _as_stack(explanation.pieces)
