@@ -4,7 +4,9 @@ Private: inputs are contiguous float64 arrays already checked by
 :mod:`garment_perception.towel.synthesis`. Every layer of a folded rectangle is a
 convex polygon (a rectangle cut by lines and turned over stays convex), which is what
 makes these kernels short: a line meets a convex polygon, or the band ``tolerance``
-wide around one, in a single interval.
+wide around one, in a single interval. And every way a folding's flaps went stacks the
+same layers in another order, so where each layer hides another is worked out once per
+folding and each order is told by the layers' names.
 """
 
 import numpy as np
