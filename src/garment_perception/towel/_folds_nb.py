@@ -230,7 +230,7 @@ def flap_orders_agreement_kernel(xy, starts, orders, shadows, seen_points, seen_
 
     ``orders`` (n, P) as :func:`flap_orders_kernel` gives them. Returns ``(scores,
     residuals)``, each (n, 2): column 1 for the stack seen from its back (the order
-    reversed). O(n (P^2 V log P + m s + n r)).
+    reversed). O(n (P^3 V + m s + n r)).
     """
     scores = np.empty((orders.shape[0], 2))
     residuals = np.empty((orders.shape[0], 2))
@@ -353,11 +353,12 @@ def hidden_stretches_kernel(xy, starts, order, shadows, min_length):
     ``shadows``. Returns ``(side, t0, t1)``: for each visible stretch, the side it
     lies on (its first corner's index in ``xy``) and where it starts and ends along
     it (0 to 1), front layers first; stretches shorter than ``min_length`` (and sides
-    shorter than 1e-6) are left out. O(P^2 V log P) for P layers of V corners.
+    shorter than 1e-6) are left out. O(P^3 V) at worst for P layers of V corners (each
+    side's intervals insertion-sorted; a few layers).
     """
     n_layers = order.shape[0]
-    total = xy.shape[0]
-    side = np.empty(4 * total * (n_layers + 1), dtype=np.int64)
+    # a side with m layers in front shows in at most m + 1 stretches
+    side = np.empty(xy.shape[0] * max(n_layers, 1), dtype=np.int64)
     t0 = np.empty(side.shape[0])
     t1 = np.empty(side.shape[0])
     lo = np.empty(n_layers)
@@ -393,6 +394,29 @@ def hidden_stretches_kernel(xy, starts, order, shadows, min_length):
 
 
 @njit(cache=True)
+def _stretch_ends(xy, starts, side, t0, t1):
+    """Return the ends of stretches of layer sides (:func:`hidden_stretches_kernel`).
+
+    As ``(p, q, layer, after)``: each stretch's first and last point, the layer it is
+    a side of and the index of the side's second corner. O(n log P).
+    """
+    n = side.shape[0]
+    p = np.empty((n, 2))
+    q = np.empty((n, 2))
+    layer = np.empty(n, dtype=np.int64)
+    after = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        k = np.searchsorted(starts, side[i], side="right") - 1
+        layer[i] = k
+        after[i] = side[i] + 1 if side[i] + 1 < starts[k + 1] else starts[k]
+        for c in range(2):
+            d = xy[after[i], c] - xy[side[i], c]
+            p[i, c] = xy[side[i], c] + t0[i] * d
+            q[i, c] = xy[side[i], c] + t1[i] * d
+    return p, q, layer, after
+
+
+@njit(cache=True)
 def labelled_stretches_kernel(xy, starts, maps, rectangle, hide, on_side):
     """Return the visible stretches of a stack's borders, their ends and their sides.
 
@@ -406,23 +430,16 @@ def labelled_stretches_kernel(xy, starts, maps, rectangle, hide, on_side):
     n_layers = starts.shape[0] - 1
     side, t0, t1 = hidden_stretches_kernel(xy, starts, np.arange(n_layers),
                                            layer_shadows_kernel(xy, starts, hide), 1e-3)
-    n = side.shape[0]
-    p = np.empty((n, 2))
-    q = np.empty((n, 2))
-    labels = np.full(n, -1, dtype=np.int64)
+    p, q, layer, after = _stretch_ends(xy, starts, side, t0, t1)
+    labels = np.full(side.shape[0], -1, dtype=np.int64)
     back = np.empty((n_layers, 3, 3))
     for k in range(n_layers):
         back[k] = np.linalg.inv(maps[k])
     ends = np.empty((2, 2))
     flat = np.empty((2, 2))
-    for i in range(n):
-        k = np.searchsorted(starts, side[i], side="right") - 1
-        nxt = side[i] + 1 if side[i] + 1 < starts[k + 1] else starts[k]
-        ends[0], ends[1] = xy[side[i]], xy[nxt]
-        for c in range(2):
-            d = ends[1, c] - ends[0, c]
-            p[i, c] = ends[0, c] + t0[i] * d
-            q[i, c] = ends[0, c] + t1[i] * d
+    for i in range(side.shape[0]):
+        k = layer[i]
+        ends[0], ends[1] = xy[side[i]], xy[after[i]]
         for e in range(2):
             for c in range(2):
                 flat[e, c] = back[k, c, 0] * ends[e, 0] + back[k, c, 1] * ends[e, 1] \
@@ -548,9 +565,13 @@ def agreement_kernel(shown_points, shown_a, shown_b, seen_points, seen_a, seen_b
             continue
         shares[which] = np.mean(d <= tolerance)
         gap = max(gap, d.max())
-    a, b = shares[0], shares[1]
-    score = 0.0 if min(a, b) == 0.0 else 2.0 * a * b / (a + b)
-    return score, min(gap, tolerance)
+    return _harmonic(shares[0], shares[1]), min(gap, tolerance)
+
+
+@njit(cache=True)
+def _harmonic(x, y):
+    """Return the harmonic mean of two shares, 0 if either is 0."""
+    return 0.0 if min(x, y) == 0.0 else 2.0 * x * y / (x + y)
 
 
 @njit(cache=True)
@@ -581,9 +602,7 @@ def _near_distances_while(points, a, b, tolerance, other, at_least):
             out[p] = best
             if best > tolerance:
                 misses += 1
-                share = (m - misses) / m
-                bound = 0.0 if share == 0.0 else 2.0 * share * other / (share + other)
-                if bound < at_least:
+                if _harmonic((m - misses) / m, other) < at_least:
                     return out, False
     return out, True
 
@@ -598,22 +617,15 @@ def shown_agreement_kernel(xy, starts, order, shadows, seen_points, seen_a, seen
     (ends included, as the edges seen were). ``(0, tolerance)`` when nothing shows;
     ``(-1, tolerance)`` as soon as the agreement is sure to fall short of ``at_least``
     (the points near the other set are counted as they come: most stacks of a search
-    are told so after a few of them). O(P^2 V log P + m s + n r).
+    are told so after a few of them). O(P^3 V + m s + n r).
     """
     side, t0, t1 = hidden_stretches_kernel(xy, starts, order, shadows, 1e-3)
     n = side.shape[0]
     if n == 0 or seen_points.shape[0] == 0:
         return 0.0, tolerance
-    a = np.empty((n, 2))
-    b = np.empty((n, 2))
+    a, b, _, _ = _stretch_ends(xy, starts, side, t0, t1)
     count = np.empty(n, dtype=np.int64)
     for i in range(n):
-        k = np.searchsorted(starts, side[i], side="right") - 1
-        nxt = side[i] + 1 if side[i] + 1 < starts[k + 1] else starts[k]
-        for c in range(2):
-            d = xy[nxt, c] - xy[side[i], c]
-            a[i, c] = xy[side[i], c] + t0[i] * d
-            b[i, c] = xy[side[i], c] + t1[i] * d
         count[i] = max(int(np.ceil(np.hypot(b[i, 0] - a[i, 0], b[i, 1] - a[i, 1]) / step)), 1)
     # the edges seen first: of the two shares, theirs falls short most often
     near_seen, whole = _near_distances_while(seen_points, a, b, tolerance, 1.0, at_least)
@@ -632,10 +644,8 @@ def shown_agreement_kernel(xy, starts, order, shadows, seen_points, seen_a, seen
                                               at_least)
     if not whole:
         return -1.0, tolerance
-    shown_share = np.mean(near_shown <= tolerance)
-    score = 0.0 if min(shown_share, seen_share) == 0.0 else \
-        2.0 * shown_share * seen_share / (shown_share + seen_share)
-    return score, min(max(near_shown.max(), near_seen.max()), tolerance)
+    return _harmonic(np.mean(near_shown <= tolerance), seen_share), \
+        min(max(near_shown.max(), near_seen.max()), tolerance)
 
 
 @njit(cache=True)

@@ -752,7 +752,7 @@ def foldings(seen, grasp_xy, lowest_xy, side_heading: float, headings, *, outer:
     orders of the few whose borders hold the edges seen and whose outline matches are
     drawn and compared, in one compiled call: where each layer comes near each other's
     sides once (O((P V)^2)), then each order's visible borders and their agreement
-    with the m points seen (O(P^2 V log P + m s + n r), stopped once sure to fall
+    with the m points seen (O(P^3 V + m s + n r), stopped once sure to fall
     short of ``at_least``). Only the orders yielded are folded each way.
     """
     memo = {}
