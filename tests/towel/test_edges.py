@@ -51,7 +51,7 @@ def test_the_edges_move_with_the_towel(shift):
 
 
 def test_the_bounding_box_gives_the_whole_frame_s_edge_pixels():
-    # a wall behind the towel and holes at its border: the inpainting reads beyond it
+    # a wall behind the towel and holes at its border: the fill reads the towel alone
     from garment_perception.imaging.depth import depth_to_metres
     from garment_perception.towel.edges import depth_edge_pixels
 
@@ -63,6 +63,36 @@ def test_the_bounding_box_gives_the_whole_frame_s_edge_pixels():
     found = detect_towel_edges(depth)
     z = depth_to_metres(depth)
     assert np.array_equal(found.edge_pixels, depth_edge_pixels(z, found.mask, jump=0.015))
+
+
+def test_a_step_keeps_its_edge_where_the_sensor_lost_the_pixels_next_to_it():
+    # a structured-light sensor drops pixels next to a depth jump (the sensor-noise
+    # model: 30 % of them); filled smoothly, a 2 cm step becomes two 1 cm steps, under
+    # the 1.5 cm jump, and the flap's upper border breaks up
+    depth = _step_scene()
+    depth[120:200, 160:240] = 980  # a flap 2 cm in front
+    rng = np.random.default_rng(3)
+    next_to = np.zeros(depth.shape, bool)
+    next_to[119:121, 165:235] = True  # both sides of the flap's upper border
+    depth[next_to & (rng.random(depth.shape) < 0.3)] = 0
+    pts = np.argwhere(detect_towel_edges(depth).edge_pixels)
+    along = pts[(pts[:, 1] >= 165) & (pts[:, 1] < 235)]
+    on_border = np.unique(along[np.abs(along[:, 0] - 119.5) <= 1.5, 1])
+    assert len(on_border) >= 0.95 * 70
+
+
+def test_fill_from_nearest_takes_a_nearest_valid_pixel():
+    from garment_perception.towel.edges import _fill_from_nearest
+
+    rng = np.random.default_rng(1)
+    z = rng.random((30, 40)).astype(np.float32)
+    valid = rng.random(z.shape) < 0.6
+    filled = _fill_from_nearest(np.where(valid, z, 0), valid, ~valid)
+    assert np.array_equal(filled[valid], z[valid])
+    vy, vx = np.nonzero(valid)
+    for y, x in np.argwhere(~valid):
+        d = np.hypot(vy - y, vx - x)
+        assert filled[y, x] in z[vy[d == d.min()], vx[d == d.min()]]
 
 
 def test_holes_in_the_depth_are_not_edges():
