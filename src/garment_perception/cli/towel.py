@@ -124,7 +124,7 @@ def bench_towel(
     fold_model_folds: int = typer.Option(3, "--fold-model-folds", min=0, help="The most "
                                          "folds through the grasp point the search tries "
                                          "(fewer: a faster search)."),
-    fold_model_budget: int = typer.Option(200, "--fold-model-budget", min=0, help="The "
+    fold_model_budget: int = typer.Option(75, "--fold-model-budget", min=0, help="The "
                                           "most sequences of fold lines each search folds "
                                           "(0: no cap)."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),

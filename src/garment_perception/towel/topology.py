@@ -213,13 +213,15 @@ class TopologyParameters:
     fold_model_folds : int, default 3
         The most folds through G the search tries (the search grows as ``4^f k^f`` for
         ``k`` chains at G).
-    fold_model_budget : int or None, default 200
+    fold_model_budget : int or None, default 75
         The most sequences of fold lines the search folds, each of its two searches
         (:func:`~garment_perception.towel.synthesis.foldings`, the fewest folds first);
-        None: every one. It bounds the slowest frames: on the layered development sets
-        (seeds 0 and 10, 250 towels from exact and 250 from noisy depth) 200 changed no
-        answer; 100 and 50 lost one whole configuration from exact depth, 25 lost four
-        (none from noisy depth; see BENCHMARKS.md).
+        None: every one. It bounds the slowest frames, for a camera loop of 33 ms a
+        frame: on the layered development sets (seeds 0 and 10, 250 towels from exact
+        and 250 from noisy depth, one core at the machine's usual speed) the slowest
+        frame took 39, 33, 29 and 26 ms with 200, 100, 75 and 50 sequences; 75 lost one
+        whole configuration of the 500 (and two of 700 development graphs), 200 none, 30
+        two (see BENCHMARKS.md).
     fold_model : bool, default True
         Whether to search for a folding at all; without it the rules and indicators
         decide alone, as in the report.
@@ -243,7 +245,7 @@ class TopologyParameters:
     bend: float = 0.01
     fold_model_agreement: float = 0.98
     fold_model_folds: int = 3
-    fold_model_budget: int | None = 200
+    fold_model_budget: int | None = 75
     fold_model: bool = True
 
 
