@@ -223,6 +223,22 @@ def test_sides_that_stop_beside_a_hidden_grasp_point_are_still_read():
         towel_topology(far)  # 37 px away and not aimed at it: not the grasp point
 
 
+def test_edges_aimed_at_a_grasp_point_from_a_junction_below_it_are_read():
+    # the corner's narrow tip left out of the mask: the two edges converging at G meet
+    # a short piece across the tip 40 px below it, so neither has a free upper end
+    G, L = [100, 0], [105, 260]
+    tip = [[[97, 40], [103, 40]], [[97, 40], [60, 200]], [[103, 40], [142, 190]],
+           [[60, 200], L], [[142, 190], L]]
+    g = _graph_from_polylines([np.array(q, float) for q in tip], 2.0, G)
+    t = towel_topology(g)
+    assert len(t.chains_at_grasp) == 2 and len(t.configurations) > 0
+    # from a junction, as from a free end, only edges aimed at G are extended
+    sideways = [[[66, 24], [76, 24]], [[66, 24], [36, 92]], [[76, 24], [150, 120]]]
+    with pytest.raises(TowelTopologyError, match="no edge reaches the grasp point"):
+        towel_topology(_graph_from_polylines([np.array(q, float) for q in sideways], 2.0,
+                                             G))
+
+
 def test_layers_across_a_folding_axis_from_the_grasp_point_lie_on_opposite_halves():
     from garment_perception.towel.topology import (
             opposite_sides,

@@ -61,7 +61,7 @@ class Layer:
 
 def attach_to_grasp(graph: EdgeGraph, *, radius: float = 15.0,
                     tolerance: float = 20.0, aim: float = 25.0,
-                    reach: float | None = None) -> EdgeGraph:
+                    reach: float | None = None, free_ends: bool = True) -> EdgeGraph:
     """Make the edges that start near the grasp point, or point at it, start at it.
 
     Parameters
@@ -79,6 +79,9 @@ def attach_to_grasp(graph: EdgeGraph, *, radius: float = 15.0,
     reach : float, optional
         Pixels: only free ends this close to the grasp point are extended (default: any
         distance).
+    free_ends : bool, default True
+        Extend only edges whose upper end is free; False: also those whose upper end
+        is a junction with other edges (each such edge gets its own straight piece).
 
     Returns
     -------
@@ -104,7 +107,7 @@ def attach_to_grasp(graph: EdgeGraph, *, radius: float = 15.0,
             if ends[k] in near:
                 ends[k] = gid
         upper = 0 if pts[0, 1] <= pts[-1, 1] else 1
-        if gid not in ends and degree.get(ends[upper], 0) <= 1 \
+        if gid not in ends and (degree.get(ends[upper], 0) <= 1 or not free_ends) \
                 and e.category(tolerance) != HORIZONTAL:
             top, below = (pts[0], pts[1]) if upper == 0 else (pts[-1], pts[-2])
             to_grasp, along = grasp - top, top - below

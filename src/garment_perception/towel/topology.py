@@ -726,13 +726,17 @@ def towel_topology(graph: EdgeGraph, *, params: TopologyParameters | None = None
                                  "found to read its layers from")
     from garment_perception.towel.junctions import split_by_direction
 
-    for radius, reach in ((p.grasp_radius, p.extend_reach),
-                          (2 * p.grasp_radius, p.extend_reach), (2 * p.grasp_radius, None)):
-        # twice as far, then edges aimed at it from any distance, when nothing reaches
-        # the grasp point: the gripper may hide the corner, so that the towel's edges
-        # stop or pass beside it
+    for radius, reach, free in ((p.grasp_radius, p.extend_reach, True),
+                                (2 * p.grasp_radius, p.extend_reach, True),
+                                (2 * p.grasp_radius, None, True),
+                                (2 * p.grasp_radius, None, False)):
+        # twice as far, then edges aimed at it from any distance, then from junctions
+        # too, when nothing reaches the grasp point: the gripper may hide the corner, so
+        # that the towel's edges stop or pass beside it, and a sensor that loses the
+        # pixels next to depth jumps can leave the corner's narrow tip out of the mask,
+        # where the edges converging at the grasp point meet a little below it
         g = split_by_direction(attach_to_grasp(graph, radius=radius, aim=p.aim,
-                                               reach=reach))
+                                               reach=reach, free_ends=free))
         grasp_xy = np.asarray(g.grasp_pixel, dtype=np.float64)
         grasp = min(g.junctions, key=lambda j: np.hypot(*(j.xy - grasp_xy))).id
         if g.junction(grasp).edges:
