@@ -397,3 +397,27 @@ def test_a_large_depth_image_is_read_at_the_working_resolution():
                        2 * a.topology.graph.junction(a.topology.grasp).xy)
     with pytest.raises(InvalidDepthError):  # the mask, if given, is the input's
         analyse_towel(big, K_big, mask=np.zeros(small.shape, bool), working_width=320)
+
+
+def test_edges_traced_from_depth_are_compared_to_foldings_within_three_pixels(monkeypatch):
+    # traced edges lie a pixel or two off, drawn ones do not: the folding search's
+    # tolerance is 3 px from depth and 2 px from a graph unless given
+    from garment_perception.sim.layered import layered_towel, render_layered_towel
+    from garment_perception.towel import topology as topology_module
+    from garment_perception.towel.topology import TopologyParameters
+
+    asked = []
+    search = topology_module.explain_by_folds
+
+    def recorded(*args, **options):
+        asked.append(options["tolerance"])
+        return search(*args, **options)
+
+    monkeypatch.setattr(topology_module, "explain_by_folds", recorded)
+    towel = layered_towel(np.random.default_rng([12, 0]), folds=0)
+    rendering, _ = render_layered_towel(towel, gap=0.02)
+    analyse_towel(rendering.depth, grasp_pixel=towel.graph.grasp_pixel)
+    analyse_towel(rendering.depth, grasp_pixel=towel.graph.grasp_pixel,
+                  params=TopologyParameters(fold_model_tolerance=2.5))
+    analyse_edge_graph(towel.graph)
+    assert asked == [3.0, 2.5, 2.0]

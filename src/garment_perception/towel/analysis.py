@@ -237,6 +237,9 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
     t1 = time.perf_counter()
     detection = detect_towel_edges(z, mask=m, grasp_pixel=grasp, params=edge_params)
     t2 = time.perf_counter()
+    params = params or TopologyParameters()
+    if params.fold_model_tolerance is None:  # traced edges lie a pixel or two off
+        params = replace(params, fold_model_tolerance=3.0)
     topology = towel_topology(detection.graph, params=params, depth_m=z,
                               outline=_silhouette(m))
     seconds = {k: v for k, v in detection.seconds.items() if k != "total"}

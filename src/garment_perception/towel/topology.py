@@ -207,7 +207,7 @@ class TopologyParameters:
     fold_model_agreement : float, default 0.98
         How well the borders of the best folding of the unfolded towel must agree with
         the edges seen (:func:`~garment_perception.towel.synthesis.border_agreement`,
-        within 2 px) before its names of the chains at G
+        within ``fold_model_tolerance``) before its names of the chains at G
         (:func:`~.indicators.fold_model_indicator`, weight 10: it outvotes every other
         indicator) and its halves of the layers are read.
     fold_model_folds : int, default 3
@@ -222,6 +222,18 @@ class TopologyParameters:
         frame took 39, 33, 29 and 26 ms with 200, 100, 75 and 50 sequences; 75 lost one
         whole configuration of the 500 (and two of 700 development graphs), 200 none, 30
         two (see BENCHMARKS.md).
+    fold_model_tolerance : float, optional
+        Pixels: how near the edges seen a folding's borders must lie to agree with them
+        (:func:`~garment_perception.towel.synthesis.border_agreement`). By default 2 px
+        for an edge graph (drawn, or given by a simulator: exact) and 3 px for the edges
+        :func:`~garment_perception.towel.analysis.analyse_towel` traces from depth, which
+        lie a pixel or two off (the corners' median error is 1.0 px from exact and 1.8 px
+        from noisy depth on the layered held-out sets). On the layered development sets
+        from depth, 3 px instead of 2 px read 13 more whole configurations of 500 (14
+        more and 2 fewer from noisy depth of seed 10, 7 and 4 from its exact depth, 1
+        and 3 on seed 0), 2.5 px 9 more; from the graphs it read the same whole
+        configurations and took up to 50 times as long on a frame (many more foldings
+        pass and tie).
     fold_model : bool, default True
         Whether to search for a folding at all; without it the rules and indicators
         decide alone, as in the report.
@@ -246,6 +258,7 @@ class TopologyParameters:
     fold_model_agreement: float = 0.98
     fold_model_folds: int = 3
     fold_model_budget: int | None = 75
+    fold_model_tolerance: float | None = None
     fold_model: bool = True
 
 
@@ -466,6 +479,8 @@ def _search_folds(g: EdgeGraph, chains_g: tuple, chains_l: tuple, p: TopologyPar
         return explain_by_folds([shapely.LineString(e.polyline) for e in g.edges], G, L,
                                 side.heading, heads, outer=outer,
                                 agreement=p.fold_model_agreement,
+                                tolerance=2.0 if p.fold_model_tolerance is None
+                                else p.fold_model_tolerance,
                                 max_folds=p.fold_model_folds, outline=outline,
                                 budget=p.fold_model_budget)
     except shapely.errors.GEOSException:  # an overlay GEOS cannot node: no folding is
