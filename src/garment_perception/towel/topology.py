@@ -220,9 +220,8 @@ class TopologyParameters:
         frame: on the layered development sets (seeds 0 and 10, 250 towels from exact
         and 250 from noisy depth, one core at the machine's usual speed, a 2 px
         tolerance) the slowest frame took 39, 33, 29 and 26 ms with 200, 100, 75 and 50
-        sequences; 75 lost one
-        whole configuration of the 500 (and two of 700 development graphs), 200 none, 30
-        two (see BENCHMARKS.md).
+        sequences; 75 lost one whole configuration of the 500 (and two of 700
+        development graphs), 200 none, 30 two (see BENCHMARKS.md).
     fold_model_tolerance : float, optional
         Pixels: how near the edges seen a folding's borders must lie to agree with them
         (:func:`~garment_perception.towel.synthesis.border_agreement`). By default 2 px
