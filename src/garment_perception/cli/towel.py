@@ -121,22 +121,27 @@ def bench_towel(
                                     "for a folding of the unfolded towel that shows the "
                                     "edges (off: the report's rules and indicators "
                                     "alone)."),
-    fold_model_folds: int = typer.Option(3, "--fold-model-folds", min=0, help="The most "
+    fold_model_folds: int = typer.Option(None, "--fold-model-folds", min=0, help="The most "
                                          "folds through the grasp point the search tries "
-                                         "(fewer: a faster search)."),
-    fold_model_budget: int = typer.Option(75, "--fold-model-budget", min=0, help="The "
+                                         "(fewer: a faster search; default: "
+                                         "TopologyParameters')."),
+    fold_model_budget: int = typer.Option(None, "--fold-model-budget", min=0, help="The "
                                           "most sequences of fold lines each search folds "
-                                          "(0: no cap)."),
+                                          "(0: no cap; default: TopologyParameters')."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
 ):
     """Topology, corners and grasp proposals against the simulator's ground truth."""
     from garment_perception.bench.towel import run_towel_benchmark
     from garment_perception.towel.topology import TopologyParameters
 
+    options = {}  # what is not given is the library's default
+    if fold_model_folds is not None:
+        options["fold_model_folds"] = fold_model_folds
+    if fold_model_budget is not None:
+        options["fold_model_budget"] = fold_model_budget or None  # 0: no cap
     r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy, with_kinds=with_kinds,
-                            repeat=repeat, params=TopologyParameters(
-                                fold_model=fold_model, fold_model_folds=fold_model_folds,
-                                fold_model_budget=fold_model_budget or None))
+                            repeat=repeat, params=TopologyParameters(fold_model=fold_model,
+                                                                     **options))
     source = ("edge graphs" + (" with hem and fold labels" if r["with_kinds"] else "")
               if from_graph else f"{'noisy' if noisy else 'exact'} depth")
     stages = ", ".join(f"{k} {v:.1f}" for k, v in r["ms_per_stage"].items() if k != "total")
