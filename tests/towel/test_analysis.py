@@ -321,7 +321,13 @@ def test_bench_towel_times_each_frame_by_its_fastest_pass_beside_an_opencv_basel
 
     once = run_towel_benchmark(FIXTURES)
     twice = run_towel_benchmark(FIXTURES, repeat=2)
-    assert once["per_towel"] == twice["per_towel"]  # the answers do not change
+    timed = ("ms", "ratio_to_baseline")
+
+    def answers(run):
+        return [{k: v for k, v in row.items() if k not in timed} for row in run["per_towel"]]
+
+    assert answers(once) == answers(twice)  # the answers do not change
+    assert all(row["ms"] > 0 and row["ratio_to_baseline"] > 0 for row in twice["per_towel"])
     assert twice["repeat"] == 2 and twice["baseline_ms_per_frame"] > 0
     assert 0 < twice["ratio_to_baseline"] <= twice["ratio_to_baseline_p95"]
     graphs = run_towel_benchmark(FIXTURES, from_graph=True)

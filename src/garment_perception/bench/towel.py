@@ -534,7 +534,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         ``ratio_to_baseline_p95`` (from depth: :func:`opencv_baseline_seconds` on the
         same frames, and the median and 95th percentile of each frame's analysis time
         over it, which stay put when the machine slows down; None from graphs),
-        ``repeat``, ``per_towel``, ``skipped`` (not held by a corner)
+        ``repeat``, ``per_towel`` (each sample's scores, its ``ms`` and, from depth,
+        its ``ratio_to_baseline``), ``skipped`` (not held by a corner)
         and ``failures``.
     """
     from garment_perception.imaging.depth import depth_to_metres
@@ -595,7 +596,9 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
             row["arrangement_correct"] = score_arrangement(analysis.topology, job.meta)
         folds = job.meta.get("params", {}).get("folds")  # known for the layered sets
         rows.append({"sample": job.name, **({} if folds is None else {"folds": folds}),
-                     **row})
+                     **row, "ms": 1000 * analysis.seconds["total"],
+                     **({"ratio_to_baseline": ratios[-1]} if job.frame is not None
+                        else {})})
         timings.append(analysis.seconds)
     n = len(rows)
     scored = [r for r in rows if "grasp_success" in r]  # those with a depth image
