@@ -181,7 +181,7 @@ def object_depth_range(depth, seed, *, step: float = 0.02, gap: float = 0.08,
         inside = valid & (z >= near) & (z <= near + band)
     if not inside.any():
         raise InvalidDepthError(f"no valid depth between {near:.3f} and {near + band:.3f} m")
-    surface = np.where(inside, z, 1e3).astype(np.float32)  # outside: never reached
+    surface = np.where(inside, z, np.float32(1e3))  # outside: never reached
     # start at the nearest point within `reach` pixels of the seed (the seed itself may
     # see past a thin object), near itself and by its 5 x 5 median (not a lone flying
     # pixel, nor a background pixel beside the object), else at the band pixel closest

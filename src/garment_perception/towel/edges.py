@@ -352,7 +352,7 @@ def depth_edge_pixels(depth_m: np.ndarray, mask: np.ndarray, *, jump: float) -> 
     if holes.any():  # the towel's missing pixels are not jumps: fill them
         z = _fill_from_nearest(z, mask & ~holes, holes)
     # background (and beyond the image border): far behind
-    far = np.pad(np.where(mask, z, 1e3).astype(np.float32), 1, constant_values=1e3)
+    far = np.pad(np.where(mask, z, np.float32(1e3)), 1, constant_values=1e3)
     centre = far[1:-1, 1:-1]
     # a pixel is on an edge when a neighbour lies at least `jump` further away
     behind = np.zeros(mask.shape, bool)
