@@ -329,7 +329,8 @@ def test_bench_towel_times_each_frame_by_its_fastest_pass_beside_an_opencv_basel
     assert answers(once) == answers(twice)  # the answers do not change
     assert all(row["ms"] > 0 and row["ratio_to_baseline"] > 0 for row in twice["per_towel"])
     assert twice["repeat"] == 2 and twice["baseline_ms_per_frame"] > 0
-    assert 0 < twice["ratio_to_baseline"] <= twice["ratio_to_baseline_p95"]
+    assert 0 < twice["ratio_to_baseline"] <= twice["ratio_to_baseline_p95"] \
+        <= twice["ratio_to_baseline_max"]
     graphs = run_towel_benchmark(FIXTURES, from_graph=True)
     assert graphs["ratio_to_baseline"] is None and graphs["ratio_to_baseline_p95"] is None
 

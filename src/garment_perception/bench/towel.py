@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 from pathlib import Path
 
@@ -456,7 +456,7 @@ def opencv_baseline_seconds(depth_m: np.ndarray) -> float:
 
 @dataclass
 class _Job:
-    """One sample of :func:`run_towel_benchmark`: its inputs and its fastest runs."""
+    """One sample of :func:`run_towel_benchmark`: its inputs and its timed runs."""
 
     name: str
     meta: dict
@@ -464,17 +464,24 @@ class _Job:
     exact: np.ndarray | None
     run: object  # () -> TowelAnalysis
     frame: np.ndarray | None  # the depth analysed, for the OpenCV baseline
-    analysis: object  # the fastest TowelAnalysis so far
+    analysis: object = None  # the fastest TowelAnalysis so far
     baseline: float = float("inf")
+    ratios: list = field(default_factory=list)  # each pass's analysis over its baseline
 
-    def time(self, *, again: bool) -> None:
-        """Run the analysis again if ``again`` (keeping the faster), then the baseline."""
-        if again:
-            analysis = self.run()
-            if analysis.seconds["total"] < self.analysis.seconds["total"]:
-                self.analysis = analysis
+    def time(self) -> None:
+        """Run the analysis (keeping the faster), then the baseline right after it.
+
+        The two run back to back, so their ratio holds when the machine slows down for
+        a while (a ratio of the fastest analysis to the fastest baseline can take them
+        from different passes, one of them in a slow spell).
+        """
+        analysis = self.run()
+        if self.analysis is None or analysis.seconds["total"] < self.analysis.seconds["total"]:
+            self.analysis = analysis
         if self.frame is not None:
-            self.baseline = min(self.baseline, opencv_baseline_seconds(self.frame))
+            baseline = opencv_baseline_seconds(self.frame)
+            self.baseline = min(self.baseline, baseline)
+            self.ratios.append(analysis.seconds["total"] / baseline)
 
 
 def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False,
@@ -530,10 +537,12 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         :func:`_fold_counts`),
         ``ms_per_frame`` (median over the samples of each one's fastest run),
         ``ms_per_frame_p95`` and ``ms_per_frame_max`` (the slow tail of the same),
-        ``ms_per_stage``, ``baseline_ms_per_frame``, ``ratio_to_baseline`` and
-        ``ratio_to_baseline_p95`` (from depth: :func:`opencv_baseline_seconds` on the
-        same frames, and the median and 95th percentile of each frame's analysis time
-        over it, which stay put when the machine slows down; None from graphs),
+        ``ms_per_stage``, ``baseline_ms_per_frame`` (the median of each frame's
+        fastest :func:`opencv_baseline_seconds`), ``ratio_to_baseline``,
+        ``ratio_to_baseline_p95`` and ``ratio_to_baseline_max`` (from depth: each
+        frame's ratio is the median over the passes of its analysis time over the
+        baseline run on it right after; these stay put when the machine slows down;
+        None from graphs),
         ``repeat``, ``per_towel`` (each sample's scores, its ``ms`` and, from depth,
         its ``ratio_to_baseline``), ``skipped`` (not held by a corner)
         and ``failures``.
@@ -576,18 +585,20 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
                     run = partial(analyse_towel, depth_m, K, truth.grasp_pixel,
                                   params=params)
             frame = None if from_graph or exact is None else depth_m
-            jobs.append(_Job(sample.name, meta, truth, exact, run, frame, run()))
+            job = _Job(sample.name, meta, truth, exact, run, frame)
+            job.time()  # the first pass, on reading: a sample that fails is left out
+            jobs.append(job)
         except (GarmentPerceptionError, OSError, ValueError) as exc:
             failures.append({"sample": sample.name, "error": str(exc)})
-    for n_pass in range(max(1, int(repeat))):  # each sample's fastest runs are kept
+    for _ in range(max(1, int(repeat)) - 1):  # each sample's fastest run is kept
         for job in jobs:
-            job.time(again=n_pass > 0)
+            job.time()
     rows, timings, ratios, baselines = [], [], [], []
     for job in jobs:
         analysis = job.analysis
         if job.frame is not None:
             baselines.append(job.baseline)
-            ratios.append(analysis.seconds["total"] / job.baseline)
+            ratios.append(float(np.median(job.ratios)))
         row = score_towel(analysis, job.truth, job.meta, job.exact, tolerance=tolerance) \
             if job.exact is not None else \
             score_topology(analysis.topology, job.truth, side_names(job.meta),
@@ -644,6 +655,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "baseline_ms_per_frame": 1000 * float(np.median(baselines)) if baselines else None,
         "ratio_to_baseline": float(np.median(ratios)) if ratios else None,
         "ratio_to_baseline_p95": float(np.percentile(ratios, 95)) if ratios else None,
+        "ratio_to_baseline_max": max(ratios) if ratios else None,
         **_arrangement_counts(rows), **_fold_counts(rows),
         "per_towel": rows, "skipped": skipped, "failures": failures,
     }

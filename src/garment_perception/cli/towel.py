@@ -165,7 +165,7 @@ def bench_towel(
     baseline = "" if r["ratio_to_baseline"] is None else \
         (f"; {r['ratio_to_baseline']:.1f} times OpenCV's blur, Canny and Hough on the frame, "
          f"{r['baseline_ms_per_frame']:.2f} ms, {r['ratio_to_baseline_p95']:.1f} times at the "
-         "95th percentile")
+         f"95th percentile, {r['ratio_to_baseline_max']:.1f} at the slowest")
     premise = "" if r["lowest_is_corner"] is None else \
         (f" (of the {r['lowest_is_corner']} whose lowest point is the opposite corner, "
          f"{r['topology_correct_lowest_is_corner']})")
