@@ -502,10 +502,12 @@ def _distinct(angles, used: tuple, within: float = math.radians(0.2)) -> list:
     """
     out, lines = [], sorted(b % math.pi for b in used)
     for a in sorted(angles):
-        m, i = a % math.pi, bisect.bisect_left(lines, a % math.pi)
-        if lines and any(min(abs(m - b), math.pi - abs(m - b)) <= within
-                         for b in (lines[i - 1], lines[i % len(lines)])):
-            continue
+        m = a % math.pi
+        if lines:  # (written out: this runs for every sequence of fold lines made)
+            i = bisect.bisect_left(lines, m)
+            below, above = abs(m - lines[i - 1]), abs(m - lines[i % len(lines)])
+            if min(below, math.pi - below) <= within or min(above, math.pi - above) <= within:
+                continue
         bisect.insort(lines, m)
         out.append(a)
     return out

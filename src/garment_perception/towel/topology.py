@@ -504,10 +504,18 @@ def _agreed(models: tuple, lines_g: list, polygons: list) -> tuple:
 
     if not models:
         return None, None
-    readings = [fold_model_reading(m, lines_g) for m in models]
-    reading = {side: np.array([r[side] for r in readings], dtype=np.int8)
+    # tied foldings often stack the same layers in the same order (their fold lines or
+    # flap orders differ only behind what shows): each such stack is read once, and
+    # counts once for each folding that makes it
+    keys = [m.rectangle.tobytes() + b"".join(np.ascontiguousarray(xy).tobytes()
+                                             + A.tobytes() for xy, A in m.pieces)
+            for m in models]
+    one = dict(zip(keys, models, strict=True))  # a folding that makes each stack
+    read = {k: fold_model_reading(m, lines_g) for k, m in one.items()}
+    halves_of = {k: layer_halves(m, polygons) for k, m in one.items()}
+    reading = {side: np.array([read[k][side] for k in keys], dtype=np.int8)
                for side in (_LEFT, _RIGHT)}
-    each = [layer_halves(m, polygons) for m in models]
+    each = [halves_of[k] for k in keys]
     halves = {i: majority(e.get(i) for e in each) for i in range(len(polygons))}
     return reading, {i: h for i, h in halves.items() if h not in (-1, None)}
 
