@@ -213,7 +213,7 @@ class TopologyParameters:
     fold_model_folds : int, default 3
         The most folds through G the search tries (the search grows as ``4^f k^f`` for
         ``k`` chains at G).
-    fold_model_budget : int or None, default 75
+    fold_model_budget : int or None, default 50
         The most sequences of fold lines the search folds, each of its two searches
         (:func:`~garment_perception.towel.synthesis.foldings`, the fewest folds first);
         None: every one. It bounds the slowest frames, for a camera loop of 33 ms a
@@ -221,7 +221,9 @@ class TopologyParameters:
         and 250 from noisy depth, one core at the machine's usual speed, a 2 px
         tolerance) the slowest frame took 39, 33, 29 and 26 ms with 200, 100, 75 and 50
         sequences; 75 lost one whole configuration of the 500 (and two of 700
-        development graphs), 200 none, 30 two (see BENCHMARKS.md).
+        development graphs), 200 none, 30 two. With the 3 px tolerance, 50 instead of
+        75 changed one of those 1200 readings (a whole configuration gained) and cut
+        the slowest development frames by a fifth to a third (see BENCHMARKS.md).
     fold_model_tolerance : float, optional
         Pixels: how near the edges seen a folding's borders must lie to agree with them
         (:func:`~garment_perception.towel.synthesis.border_agreement`). By default 2 px
@@ -257,7 +259,7 @@ class TopologyParameters:
     bend: float = 0.01
     fold_model_agreement: float = 0.98
     fold_model_folds: int = 3
-    fold_model_budget: int | None = 75
+    fold_model_budget: int | None = 50
     fold_model_tolerance: float | None = None
     fold_model: bool = True
 
