@@ -222,8 +222,8 @@ class TopologyParameters:
         tolerance) the slowest frame took 39, 33, 29 and 26 ms with 200, 100, 75 and 50
         sequences; 75 lost one whole configuration of the 500 (and two of 700
         development graphs), 200 none, 30 two. With the 3 px tolerance, 50 instead of
-        75 changed one of those 1200 readings (a whole configuration gained) and cut
-        the slowest development frames by a fifth to a third (see BENCHMARKS.md).
+        75 changed one of those 1200 readings (a whole configuration gained) and took
+        7 % off the slowest tenth of the development frames (see BENCHMARKS.md).
     fold_model_tolerance : float, optional
         Pixels: how near the edges seen a folding's borders must lie to agree with them
         (:func:`~garment_perception.towel.synthesis.border_agreement`). By default 2 px
