@@ -290,6 +290,40 @@ def test_the_layer_holding_l_is_on_the_diagonal_and_the_flap_on_its_half():
     assert halves == {0: "left" if a_left else "right", 1: "diagonal"}
 
 
+def test_tied_foldings_with_the_same_stack_are_read_once_and_each_counts_in_the_vote(
+        monkeypatch):
+    from dataclasses import replace
+
+    import garment_perception.towel.topology as topology
+
+    R = unfolded_rectangle(G, L, SIDE)
+    d = (R[1] + R[2]) / 2 - G
+    stack = fold_stack(_flat(R), G, d, keep_xy=L, to_front=True)
+    heads = [np.arctan2(*(R[3] - G)[::-1]), np.arctan2(*d[::-1])]
+    best = explain_by_folds(_seen(stack, R), G, L, SIDE, heads, outer=tuple(heads),
+                            max_folds=1)[0]
+    flap, rest = (p for p, _ in stack)
+    # the same stack by another fold sequence, twice; and a stack with the flap's map
+    # taken for the rest's, which puts both layers on the flap's half
+    same = replace(best, folds=best.folds[::-1], to_front=(False,))
+    other = replace(best, pieces=(best.pieces[0], (best.pieces[1][0], best.pieces[0][1])))
+    lines = [np.array([G, R[3]]), np.array([G, G + d])]
+    expected = [layer_halves(m, [flap, rest]) for m in (best, same, same, other)]
+    calls = []
+
+    def counted(explanation, polygons, **kw):
+        calls.append(explanation)
+        return layer_halves(explanation, polygons, **kw)
+
+    monkeypatch.setattr(topology, "layer_halves", counted)
+    reading, halves = topology._agreed((best, same, same, other), lines, [flap, rest])
+    assert len(calls) == 2  # two stacks among the four foldings
+    assert reading["left"].shape == (4, 2)
+    assert (reading["left"][1] == reading["left"][0]).all()
+    # three of four put the rest on the diagonal, one on the flap's half: the three win
+    assert expected[3] != expected[0] and halves == expected[0]
+
+
 def _one_fold_through_g(seed):
     """A seeded layered towel with one fold, through G (no lower fold)."""
     rng = np.random.default_rng([3, seed])
