@@ -95,7 +95,9 @@ def towel_command(
         console.print(f"{len(result.topology.graph.edges)} edges, "
                       f"{len(result.topology.layers)} layers; lower side on the image "
                       f"{best.lower_on}{tie}{folded}; grasp: {where}; "
-                      f"{result.seconds['total'] * 1000:.1f} ms", highlight=False)
+                      f"{result.seconds['total'] * 1000:.1f} ms (a process's first frame "
+                      "also loads the compiled kernels; `garment live` times a running "
+                      "loop)", highlight=False)
         for w in result.warnings:
             console.print(f"warning: {w}", highlight=False)
     if out is not None:
