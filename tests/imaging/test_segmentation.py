@@ -104,6 +104,20 @@ def test_the_depth_band_keeps_the_nearest_object():
         depth_band_mask(d, near=0.1, far=0.2)
 
 
+def test_scattered_dropouts_inside_the_band_are_the_object_s_not_a_notch_at_its_side():
+    rng = np.random.default_rng(0)
+    d = np.zeros((120, 160), np.float32)
+    d[20:100, 40:120] = 1.0
+    d[rng.random(d.shape) < 0.3] = np.nan  # 30 % of the pixels lost at random
+    d[55:65, 110:120] = np.nan  # a notch of no return cut into the right side
+    square = np.zeros(d.shape, bool)
+    square[20:100, 40:120] = True
+    square[55:65, 110:120] = False
+    assert iou(depth_band_mask(d), square) < 0.5  # the opening wears the square away
+    m = depth_band_mask(d, holes=64)
+    assert iou(m, square) > 0.95 and not m[60, 115]  # its edge frays a pixel or two
+
+
 def _towel_before_a_wall(gap_m):
     """A towel held at its top, a flap 5 cm in front of its lower part, a wall behind."""
     d = np.zeros((120, 120), np.float32)

@@ -103,6 +103,16 @@ def test_depth_full_of_holes_gives_an_answer_or_a_library_error():
             assert a.topology.configurations
 
 
+@pytest.mark.parametrize("share", [0.2, 0.3, 0.4])
+def test_a_towel_riddled_with_lost_pixels_is_still_read(share):
+    # dark or glossy cloth: the sensor loses pixels all over it, not only at jumps
+    depth = _flat_towel().astype(np.float32) / 1000
+    depth[np.random.default_rng(0).random(depth.shape) < share] = np.nan
+    a = analyse_towel(depth, K, (160, 20))
+    nearest = min(np.hypot(*(a.proposals[0].pixel - c)) for c in ([250, 150], [90, 100]))
+    assert nearest < 15
+
+
 @pytest.mark.parametrize("side", [3, 5, 8])
 def test_a_speck_too_small_for_edges_is_a_library_error(side):
     depth = np.zeros((240, 320), np.uint16)

@@ -10,7 +10,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from garment_perception.errors import InvalidDepthError
+from garment_perception.errors import EmptyMaskError, InvalidDepthError
+from garment_perception.imaging.masks import bounding_slices
 from garment_perception.imaging.segmentation import clean_mask
 
 __all__ = ["depth_to_metres", "depth_band_mask", "object_depth_range", "back_project",
@@ -63,7 +64,7 @@ def depth_to_metres(depth) -> np.ndarray:
 
 
 def depth_band_mask(depth, *, near: float | None = None, far: float | None = None,
-                    band: float = 0.6, radius: int = 2) -> np.ndarray:
+                    band: float = 0.6, radius: int = 2, holes: int = 0) -> np.ndarray:
     """Mask the object nearest the camera: valid depth within a band.
 
     Parameters
@@ -77,6 +78,14 @@ def depth_band_mask(depth, *, near: float | None = None, far: float | None = Non
         Depth of the automatic band, metres.
     radius : int
         Morphological clean-up radius, pixels (see :func:`clean_mask`).
+    holes : int
+        Pixels: when the clean-up keeps less than half of the band's pixels, or
+        nothing, it is done again with each patch of no return up to this large that
+        the band's pixels enclose (it does not reach the band's bounding box) counted
+        as the object's. A sensor loses scattered pixels on dark or glossy cloth, and
+        the clean-up's opening wears away an object riddled with them (30 % of its
+        pixels lost at random leave almost no 5 x 5 disc whole); an object with a few
+        holes keeps its mask as it was. 0: never.
 
     Returns
     -------
@@ -109,7 +118,33 @@ def depth_band_mask(depth, *, near: float | None = None, far: float | None = Non
         inside = valid & (z >= near) & (z <= far)
     if not inside.any():
         raise InvalidDepthError(f"no valid depth between {near:.3f} and {far:.3f} m")
-    return clean_mask(inside, radius=radius)
+    if holes <= 0:
+        return clean_mask(inside, radius=radius)
+    try:
+        mask = clean_mask(inside, radius=radius)
+        if 2 * np.count_nonzero(mask & inside) >= np.count_nonzero(inside):
+            return mask
+    except EmptyMaskError:
+        pass
+    return clean_mask(_with_enclosed_holes(inside, ~valid, holes), radius=radius)
+
+
+def _with_enclosed_holes(inside: np.ndarray, missing: np.ndarray, area: int) -> np.ndarray:
+    """Add to ``inside`` the patches of ``missing`` up to ``area`` pixels in its box.
+
+    A patch that reaches the edge of the box of ``inside`` (grown by a pixel) lies at
+    least partly outside the object. Patches are 4-connected. O(area of the box).
+    """
+    box = bounding_slices(inside, margin=1)
+    gaps = missing[box].astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(gaps, connectivity=4)
+    x, y, w, h, size = stats.T
+    hb, wb = gaps.shape
+    kept = (size <= area) & (x > 0) & (y > 0) & (x + w < wb) & (y + h < hb)
+    kept[0] = False  # the label of everything not missing
+    out = inside.copy()
+    out[box] |= kept[labels]
+    return out
 
 
 def object_depth_range(depth, seed, *, step: float = 0.02, gap: float = 0.08,

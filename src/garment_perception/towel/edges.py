@@ -382,7 +382,8 @@ def _fill_from_nearest(z: np.ndarray, valid: np.ndarray, holes: np.ndarray) -> n
     return np.where(holes, values[nearest], z).astype(np.float32)
 
 
-def segment_towel(depth_m: np.ndarray, grasp_pixel=None) -> tuple[np.ndarray, np.ndarray]:
+def segment_towel(depth_m: np.ndarray, grasp_pixel=None, *,
+                  holes: int = 64) -> tuple[np.ndarray, np.ndarray]:
     """Return a hanging towel's depth and mask, apart from what is behind it.
 
     With the grasp pixel, the towel is the nearest depth band within the depths of the
@@ -398,6 +399,12 @@ def segment_towel(depth_m: np.ndarray, grasp_pixel=None) -> tuple[np.ndarray, np
     depth_m : ndarray of shape (H, W), float32
         Metres, NaN where invalid.
     grasp_pixel : array_like of shape (2,), optional
+    holes : int, default 64
+        Pixels: when the mask's clean-up would wear the towel away, patches of lost
+        pixels up to this large inside it are the towel's
+        (:func:`~garment_perception.imaging.depth.depth_band_mask`). A flat towel with
+        20-40 % of its pixels lost at random is read right (tested); with 50 % it
+        often is not. No simulated frame of the benchmarks comes to it.
 
     Returns
     -------
@@ -405,11 +412,11 @@ def segment_towel(depth_m: np.ndarray, grasp_pixel=None) -> tuple[np.ndarray, np
         The depth (a copy where changed) and the towel's mask. O(HW).
     """
     if grasp_pixel is None:
-        return depth_m, depth_band_mask(depth_m)
+        return depth_m, depth_band_mask(depth_m, holes=holes)
     near, far = object_depth_range(depth_m, grasp_pixel)
     with np.errstate(invalid="ignore"):
         z = np.where(depth_m <= far, depth_m, np.float32(np.nan))
-    return z, depth_band_mask(z, near=near, far=far)
+    return z, depth_band_mask(z, near=near, far=far, holes=holes)
 
 
 def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
