@@ -96,6 +96,8 @@ def depth_band_mask(depth, *, near: float | None = None, far: float | None = Non
     ------
     InvalidDepthError
         If no valid pixel lies in the band.
+    EmptyMaskError
+        If the clean-up leaves nothing.
 
     Notes
     -----
@@ -137,7 +139,7 @@ def _with_enclosed_holes(inside: np.ndarray, missing: np.ndarray, area: int) -> 
     """
     box = bounding_slices(inside, margin=1)
     gaps = missing[box].astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(gaps, connectivity=4)
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(gaps, connectivity=4)
     x, y, w, h, size = stats.T
     hb, wb = gaps.shape
     kept = (size <= area) & (x > 0) & (y > 0) & (x + w < wb) & (y + h < hb)
