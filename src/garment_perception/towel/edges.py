@@ -404,7 +404,8 @@ def segment_towel(depth_m: np.ndarray, grasp_pixel=None, *,
         pixels up to this large inside it are the towel's
         (:func:`~garment_perception.imaging.depth.depth_band_mask`). A flat towel with
         20-40 % of its pixels lost at random is read right (tested); with 50 % it
-        often is not. No simulated frame of the benchmarks comes to it.
+        often is not. Of the benchmarks' simulated frames one comes to it (a noisy
+        frame whose lost pixels cut the towel's tip off).
 
     Returns
     -------
