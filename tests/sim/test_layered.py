@@ -262,3 +262,40 @@ def test_the_cli_renders_layered_towels_with_a_layer_gap(tmp_path):
                                  "--layer-gap", "0.02", "--out", str(tmp_path / "no")])
     assert r.exit_code == 1 and "--layer-gap is for --kind towel-layered" in r.output
     assert not (tmp_path / "no").exists()
+
+
+def test_a_towel_seen_from_farther_is_the_same_towel_smaller_about_the_grasp_pixel():
+    from garment_perception.sim.layered import render_layered_towel
+
+    towel = layered_towel(np.random.default_rng([8, 1]), folds=2)
+    native = 570.3 / 400
+    far = towel.at_distance(2 * native)
+    assert far.px_per_m == pytest.approx(200.0)
+    assert np.allclose(far.at_distance(native).graph.edges[0].polyline,
+                       towel.graph.edges[0].polyline)
+    g = towel.graph.grasp_pixel
+    for a, b in zip(towel.graph.edges, far.graph.edges, strict=True):  # half as far from G
+        assert np.allclose(b.polyline - g, (a.polyline - g) / 2)
+    rendering, corners = render_layered_towel(far, gap=0.02)
+    z = rendering.depth[np.isfinite(rendering.depth)]
+    assert z.min() == pytest.approx(2 * native)  # the front layer, twice as far
+    near, _ = render_layered_towel(towel, gap=0.02)
+    assert abs(rendering.mask.sum() - near.mask.sum() / 4) < 0.03 * near.mask.sum() / 4
+    held = corners["corner_u{:d}v{:d}".format(*map(int, towel.held))]
+    assert np.allclose(held["pixel"], g, atol=1e-6)
+    with pytest.raises(ValueError, match="positive"):
+        towel.at_distance(0.0)
+
+
+def test_the_cli_writes_layered_towels_seen_from_a_distance(tmp_path):
+    r = CliRunner().invoke(app, ["simulate", "dataset", "--kind", "towel-layered", "--n",
+                                 "1", "--seed", "2", "--layer-gap", "0.02", "--distance",
+                                 "2.0", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert "seen from 2 m" in " ".join(r.output.split())
+    meta = json.loads((tmp_path / "0000" / "meta.json").read_text())
+    assert meta["params"]["px_per_m"] == pytest.approx(570.3 / 2.0)
+    assert min(c["xyz"][2] for c in meta["landmarks"].values()) == pytest.approx(2.0)
+    r = CliRunner().invoke(app, ["simulate", "dataset", "--kind", "folded", "--n", "1",
+                                 "--distance", "2.0", "--out", str(tmp_path / "no")])
+    assert r.exit_code == 1 and "--distance is for --kind towel-layered" in r.output

@@ -352,21 +352,27 @@ def simulate_dataset_command(
     layer_gap: float = typer.Option(None, help="towel-layered: also render depth images, "
                                     "each layer this many metres behind the one in front "
                                     "(default: edge graphs only)."),
+    distance: float = typer.Option(None, help="towel-layered: metres from the camera to "
+                                   "the towel (default about 1.43, 400 px per metre)."),
 ):
     """Simulate N samples with a progress bar; write manifest.csv and summary.json."""
     from garment_perception.bench._parallel import default_jobs
     from garment_perception.sim.dataset import generate_dataset
 
-    if layer_gap is not None and kind != "towel-layered":
-        raise ValueError(f"--layer-gap is for --kind towel-layered, not {kind!r}")
+    for name, value in (("--layer-gap", layer_gap), ("--distance", distance)):
+        if value is not None and kind != "towel-layered":
+            raise ValueError(f"{name} is for --kind towel-layered, not {kind!r}")
     if kind == "towel-layered":
         from garment_perception.sim.layered import write_layered_towels
 
-        rows = write_layered_towels(out, n, seed=seed, layer_gap=layer_gap)
+        rows = write_layered_towels(out, n, seed=seed, layer_gap=layer_gap,
+                                    distance=distance)
         folds = [r["params"]["folds"] for r in rows]
         counts = ", ".join(f"{folds.count(k)} with {k} folds" for k in sorted(set(folds)))
         what = "edge graphs" if layer_gap is None else \
             f"edge graphs and depth, layers {100 * layer_gap:g} cm apart"
+        if distance is not None:
+            what += f", seen from {distance:g} m"
         console.print(f"wrote {len(rows)} layered towels to {out} ({what}; {counts})",
                       highlight=False)
         return

@@ -36,7 +36,7 @@ is read against the gap it was rendered with.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +76,9 @@ class LayeredTowel:
         The layers, front to back: ``"flat_m"`` (the piece's corners on the flat towel,
         metres, ``(u * width, v * height)``), ``"to_px"`` (the 2 x 3 affine map from
         there to the image) and ``"polygon_px"`` (its corners in the image).
+    px_per_m : float
+        The image scale of the front layer: a camera of focal length ``f`` pixels sees
+        it ``f / px_per_m`` metres away (:func:`render_layered_towel`).
     """
 
     graph: EdgeGraph
@@ -85,14 +88,51 @@ class LayeredTowel:
     folds: int
     layers: int
     pieces: tuple = ()
+    px_per_m: float = _PX_PER_M
 
     def meta(self) -> dict:
         """Return the sample's description, in the simulator's ``meta.json`` keys."""
         return {"scenario": "towel-layered", "garment": "towel",
                 "params": {"width": self.width, "height": self.height,
-                           "folds": self.folds, "layers": self.layers},
+                           "folds": self.folds, "layers": self.layers,
+                           "px_per_m": self.px_per_m},
                 "steps": [{"action": "grasp", "uv": list(self.held)}],
                 "pieces": list(self.pieces)}
+
+    def at_distance(self, distance: float, *, focal: float = XTION_K[0, 0]) -> LayeredTowel:
+        """Return the same towel seen from ``distance`` metres by a camera of ``focal`` px.
+
+        The camera moves along its line of sight to the grasp point, so the image is
+        scaled about the grasp pixel, which stays where it is: by ``focal / distance``
+        over :attr:`px_per_m`. A towel brought closer may run out of the image; the
+        graph keeps the points outside it, as the simulator's graphs do.
+
+        Raises
+        ------
+        ValueError
+            If ``distance`` or ``focal`` is not positive.
+
+        Examples
+        --------
+        >>> towel = layered_towel(np.random.default_rng(0), folds=0)
+        >>> far = towel.at_distance(2 * 570.3 / 400)
+        >>> far.px_per_m, bool(np.allclose(far.graph.grasp_pixel, towel.graph.grasp_pixel))
+        (200.0, True)
+        """
+        if not (distance > 0 and focal > 0):
+            raise ValueError(f"distance and focal must be positive, got {distance!r} m "
+                             f"and {focal!r} px")
+        px_per_m = float(focal) / float(distance)
+        s = px_per_m / self.px_per_m
+        g = np.asarray(self.graph.grasp_pixel, dtype=np.float64)
+        A = np.array([[s, 0.0, (1 - s) * g[0]], [0.0, s, (1 - s) * g[1]]])
+        pieces = tuple({**p, "to_px": np.round(A @ np.vstack([p["to_px"], [0, 0, 1]]),
+                                               9).tolist(),
+                        "polygon_px": np.round(np.asarray(p["polygon_px"]) @ A[:, :2].T
+                                               + A[:, 2], 3).tolist()}
+                       for p in self.pieces)
+        return replace(self, graph=self.graph.transformed(A), pieces=pieces,
+                       px_per_m=px_per_m)
 
 
 def layered_towel(rng: np.random.Generator, *, folds: int | None = None,
@@ -171,8 +211,9 @@ def render_layered_towel(towel: LayeredTowel, *, gap: float = 0.02, K=XTION_K,
                          width: int = 640, height: int = 480) -> tuple[Rendering, dict]:
     """Render a layered towel's depth image and find its corners in it.
 
-    The front layer lies at the depth where the graph's scale holds (``K[0, 0] / 400``
-    px per metre, about 1.43 m for an Xtion), each layer behind it ``gap`` further
+    The front layer lies at the depth where the graph's scale holds
+    (``K[0, 0] / towel.px_per_m``: 400 px per metre, about 1.43 m for an Xtion, unless
+    moved by :meth:`LayeredTowel.at_distance`), each layer behind it ``gap`` further
     back, each a plane facing the camera whose image is the layer's polygon (so its
     borders fall on the graph's edges to the pixel). Nothing else is in view: pixels
     off the towel have no return.
@@ -221,7 +262,7 @@ def render_layered_towel(towel: LayeredTowel, *, gap: float = 0.02, K=XTION_K,
         raise ValueError("the towel has no pieces to render")
     k = np.asarray(K, dtype=np.float64)
     fx, fy, cx, cy = k[0, 0], k[1, 1], k[0, 2], k[1, 2]
-    z0 = fx / _PX_PER_M
+    z0 = fx / towel.px_per_m
     vertices, triangles, layer_of = [], [], []
     for i, piece in enumerate(towel.pieces):
         px = np.asarray(piece["polygon_px"], dtype=np.float64)
@@ -264,7 +305,8 @@ def _corner(towel, flat, shown, K, z0: float, gap: float) -> dict:
 
 
 def write_layered_towels(folder, n: int, *, seed: int = 0,
-                         layer_gap: float | None = None) -> list:
+                         layer_gap: float | None = None,
+                         distance: float | None = None) -> list:
     """Write ``n`` layered towels, ``0000/`` ... , each ``edge_graph.json`` and ``meta.json``.
 
     Sample ``i`` is drawn from ``numpy.random.default_rng([seed, i])``, so a sample does
@@ -275,7 +317,9 @@ def write_layered_towels(folder, n: int, *, seed: int = 0,
     ``[seed, i, 1]``), ``mask.png`` (:func:`render_layered_towel`) and ``viz.png`` (the
     depth with the true edges and corners, beside the noisy depth), and ``meta.json``
     the camera and the corners, so the whole chain can be scored from depth; the towels
-    are the same as without it.
+    are the same as without it. With ``distance`` (metres), each towel is seen from
+    that far (:meth:`LayeredTowel.at_distance`; by default about 1.43 m, 400 px per
+    metre): the same towels, larger or smaller in the image.
 
     Returns
     -------
@@ -285,16 +329,20 @@ def write_layered_towels(folder, n: int, *, seed: int = 0,
     Raises
     ------
     ValueError
-        If ``n`` is negative or ``layer_gap`` is not positive.
+        If ``n`` is negative, or ``layer_gap`` or ``distance`` is not positive.
     """
     if n < 0:
         raise ValueError(f"n must be 0 or more, got {n}")
     if layer_gap is not None and not layer_gap > 0:
         raise ValueError(f"layer_gap must be positive metres, got {layer_gap!r}")
+    if distance is not None and not distance > 0:
+        raise ValueError(f"distance must be positive metres, got {distance!r}")
     out = Path(folder)
     rows = []
     for i in range(n):
         towel = layered_towel(np.random.default_rng([seed, i]))
+        if distance is not None:
+            towel = towel.at_distance(distance)
         sample = out / f"{i:04d}"
         sample.mkdir(parents=True, exist_ok=True)
         (sample / "edge_graph.json").write_text(json.dumps(towel.graph.to_dict()),
