@@ -145,3 +145,51 @@ def test_garment_simulate_retrace_rewrites_a_dataset_and_refuses_other_folders(t
     (tmp_path / "empty").mkdir()
     assert "no towel samples" in one_line_error(
         runner.invoke(app, ["simulate", "retrace", str(tmp_path / "empty")]))
+
+
+def test_reshooting_a_sample_moves_the_camera_along_its_line_of_sight(tmp_path):
+    from garment_perception.errors import GarmentPerceptionError
+    from garment_perception.sim.sample import reshoot_sample
+
+    write_sample(folded_towel(fold_x=0.1), tmp_path / "towel", noise_seed=3)
+    reshoot_sample(tmp_path / "towel", tmp_path / "same", back=0.0, noise_seed=3)
+    for name in ("depth_mm.png", "depth_noisy_mm.png", "mask.png", "edge_graph.json"):
+        assert (tmp_path / "same" / name).read_bytes() == \
+            (tmp_path / "towel" / name).read_bytes()
+    meta = reshoot_sample(tmp_path / "towel", tmp_path / "far", back=0.5)
+    before = json.loads((tmp_path / "towel" / "meta.json").read_text())
+    held = next(iter(before["grippers"].values()))
+    moved = next(iter(meta["grippers"].values()))
+    assert np.allclose(moved["pixel"], held["pixel"], atol=1e-6)  # on the line of sight
+    cam = np.asarray(before["camera"]["camera_from_world"])
+    at = cam[:3, :3] @ np.asarray(held["xyz"]) + cam[:3, 3]
+    cam = np.asarray(meta["camera"]["camera_from_world"])
+    assert np.linalg.norm(cam[:3, :3] @ np.asarray(held["xyz"]) + cam[:3, 3]) == \
+        pytest.approx(np.linalg.norm(at) + 0.5)
+    far = cv2.imread(str(tmp_path / "far" / "mask.png"), cv2.IMREAD_UNCHANGED) > 0
+    near = cv2.imread(str(tmp_path / "towel" / "mask.png"), cv2.IMREAD_UNCHANGED) > 0
+    assert far.sum() < near.sum()
+    gt = np.load(tmp_path / "far" / "gt.npz")
+    assert np.array_equal(np.isfinite(gt["depth"]), far)
+    with pytest.raises(GarmentPerceptionError, match="behind"):
+        reshoot_sample(tmp_path / "towel", tmp_path / "x", back=-5.0)
+
+
+def test_garment_simulate_reshoot_writes_a_set_seen_from_farther(tmp_path):
+    from typer.testing import CliRunner
+
+    from garment_perception.cli.main import app
+
+    from tests.cli_checks import one_line_error
+
+    write_sample(folded_towel(fold_x=0.1), tmp_path / "set" / "0000", noise_seed=3)
+    runner = CliRunner()
+    result = runner.invoke(app, ["simulate", "reshoot", str(tmp_path / "set"), "--out",
+                                 str(tmp_path / "far"), "--back", "0.4"])
+    assert result.exit_code == 0 and "wrote 1 of 1" in result.output
+    meta = json.loads((tmp_path / "far" / "0000" / "meta.json").read_text())
+    assert meta["reshot_back_m"] == 0.4
+    (tmp_path / "empty").mkdir()
+    assert "no towel samples" in one_line_error(runner.invoke(
+        app, ["simulate", "reshoot", str(tmp_path / "empty"), "--out", str(tmp_path / "x"),
+              "--back", "0.4"]))

@@ -415,6 +415,32 @@ def simulate_retrace_command(
         raise typer.Exit(1)
 
 
+@simulate_app.command("reshoot")
+@_one_line_errors
+def simulate_reshoot_command(
+    data: Path = typer.Argument(..., help="A towel dataset folder."),
+    out: Path = typer.Option(..., help="Folder for the new samples (same names)."),
+    back: float = typer.Option(..., help="Metres to move the camera away from the held "
+                               "corner along its line of sight (negative: closer)."),
+):
+    """Render the towel samples again from a camera moved nearer or farther (no physics)."""
+    from garment_perception.sim.sample import reshoot_sample
+
+    samples = sorted(p for p in data.iterdir() if (p / "gt.npz").is_file()
+                     and (p / "edge_graph.json").is_file()) if data.is_dir() else []
+    if not samples:
+        raise GarmentPerceptionError(f"no towel samples (edge_graph.json, gt.npz) in {data}")
+    failed = 0
+    for sample in samples:
+        try:
+            reshoot_sample(sample, out / sample.name, back=back)
+        except (GarmentPerceptionError, ValueError, OSError) as exc:
+            failed += 1
+            err_console.print(f"failed {sample.name}: {escape(str(exc))}", highlight=False)
+    console.print(f"wrote {len(samples) - failed} of {len(samples)} towel samples to {out}, "
+                  f"the camera {back:+g} m along its line of sight", highlight=False)
+    if failed:
+        raise typer.Exit(1)
 def _demo_folding(out: Path) -> None:
     """Fold each shipped unfolded outline along a seeded random line; detect the folds."""
     from garment_perception.bench.folding import fold_trials, outline_mask, score_axis

@@ -21,7 +21,8 @@ from garment_perception.sim.camera import Camera, structured_light_noise
 from garment_perception.sim.edge_graph import draw_edge_graph, seen_on, towel_edge_graph
 from garment_perception.sim.render import Rendering, depth_to_millimetres, render
 
-__all__ = ["render_scene", "landmark_table", "retrace_sample", "shade_rgb", "write_sample"]
+__all__ = ["render_scene", "landmark_table", "reshoot_sample", "retrace_sample", "shade_rgb",
+           "write_sample"]
 
 
 def render_scene(scene) -> Rendering:
@@ -184,13 +185,7 @@ def write_sample(scene, folder, *, noise_seed: int = 0, extra: dict | None = Non
     cv2.imwrite(str(root / "depth_noisy_mm.png"), depth_to_millimetres(noisy))
     cv2.imwrite(str(root / "mask.png"), rendering.mask.astype(np.uint8) * 255)
     cv2.imwrite(str(root / "rgb.png"), shade_rgb(scene, rendering, rng=rng)[..., ::-1])
-    panel = np.where(rendering.mask, scene.panel[np.maximum(rendering.triangle, 0)], -1)
-    np.savez_compressed(
-        root / "gt.npz", depth=rendering.depth, triangle=rendering.triangle,
-        uv=rendering.interpolate(scene.triangles, scene.uv), front=rendering.front,
-        panel=panel.astype(np.int8), layers=rendering.layers, vertices=scene.vertices,
-        rest_vertices=scene.rest, triangles=scene.triangles, vertex_uv=scene.uv,
-        triangle_panel=scene.panel, K=cam.K, camera_from_world=cam.camera_from_world)
+    _save_truth(root / "gt.npz", scene, rendering)
     steps = [{k: (v.to_dict() if k == "camera" else v) for k, v in s.items()
               if k != "vertices"} for s in scene.steps]
     meta = {"scenario": scene.scenario, "garment": scene.garment, "params": scene.params,
@@ -201,6 +196,40 @@ def write_sample(scene, folder, *, noise_seed: int = 0, extra: dict | None = Non
     (root / "meta.json").write_text(json.dumps(meta, indent=1))
     cv2.imwrite(str(root / "viz.png"), _viz(scene, rendering, noisy, landmarks, graph)[..., ::-1])
     return meta
+
+
+def _stored_towel(folder) -> tuple:
+    """Read a written towel sample's ``gt.npz`` and ``meta.json``."""
+    from garment_perception.errors import GarmentPerceptionError
+
+    root = Path(folder)
+    if not (root / "edge_graph.json").is_file() or not (root / "gt.npz").is_file():
+        raise GarmentPerceptionError(f"{root} is not a towel sample (no edge_graph.json "
+                                     "and gt.npz)")
+    return dict(np.load(root / "gt.npz")), json.loads((root / "meta.json").read_text())
+
+
+def _stored_scene(gt: dict, meta: dict, camera_from_world) -> SimpleNamespace:
+    """Return a stored sample's scene, seen by a camera at ``camera_from_world``."""
+    cam = Camera(gt["K"], np.asarray(camera_from_world, dtype=np.float64),
+                 width=int(meta["camera"]["width"]), height=int(meta["camera"]["height"]))
+    return SimpleNamespace(camera=cam, vertices=gt["vertices"], triangles=gt["triangles"],
+                           uv=gt["vertex_uv"], rest=gt["rest_vertices"],
+                           panel=gt["triangle_panel"],
+                           landmarks={k: v["vertex"] for k, v in meta["landmarks"].items()},
+                           grippers={k: v["vertices"] for k, v in meta["grippers"].items()})
+
+
+def _save_truth(path, scene, rendering) -> None:
+    """Write ``gt.npz``: the per-pixel ground truth, the mesh and the camera."""
+    panel = np.where(rendering.mask, scene.panel[np.maximum(rendering.triangle, 0)], -1)
+    np.savez_compressed(
+        path, depth=rendering.depth, triangle=rendering.triangle,
+        uv=rendering.interpolate(scene.triangles, scene.uv), front=rendering.front,
+        panel=panel.astype(np.int8), layers=rendering.layers, vertices=scene.vertices,
+        rest_vertices=scene.rest, triangles=scene.triangles, vertex_uv=scene.uv,
+        triangle_panel=scene.panel, K=scene.camera.K,
+        camera_from_world=scene.camera.camera_from_world)
 
 
 def retrace_sample(folder) -> dict:
@@ -233,24 +262,81 @@ def retrace_sample(folder) -> dict:
     from garment_perception.errors import GarmentPerceptionError
 
     root = Path(folder)
-    if not (root / "edge_graph.json").is_file() or not (root / "gt.npz").is_file():
-        raise GarmentPerceptionError(f"{root} is not a towel sample (no edge_graph.json "
-                                     "and gt.npz)")
-    gt = np.load(root / "gt.npz")
-    meta = json.loads((root / "meta.json").read_text())
-    cam = Camera(gt["K"], gt["camera_from_world"], width=int(meta["camera"]["width"]),
-                 height=int(meta["camera"]["height"]))
-    rendering = render(gt["vertices"], gt["triangles"], cam.K, width=cam.width,
-                       height=cam.height, camera_from_world=cam.camera_from_world)
+    gt, meta = _stored_towel(root)
+    scene = _stored_scene(gt, meta, gt["camera_from_world"])
+    rendering = render_scene(scene)
     if not np.array_equal(rendering.triangle, gt["triangle"]):
         raise GarmentPerceptionError(f"{root}: the mesh no longer renders as its gt.npz")
-    scene = SimpleNamespace(camera=cam, vertices=gt["vertices"], triangles=gt["triangles"],
-                            uv=gt["vertex_uv"],
-                            landmarks={k: v["vertex"] for k, v in meta["landmarks"].items()},
-                            grippers={k: v["vertices"] for k, v in meta["grippers"].items()})
     meta["landmarks"] = landmark_table(scene, rendering)
     meta["grippers"] = _gripper_table(scene, rendering)
     graph = towel_edge_graph(scene, rendering, meta["grippers"])
     (root / "edge_graph.json").write_text(json.dumps(graph, indent=1))
     (root / "meta.json").write_text(json.dumps(meta, indent=1))
     return graph
+
+
+def reshoot_sample(folder, out, *, back: float, noise_seed: int | None = None) -> dict:
+    """Write a towel sample again as seen from a camera moved along its line of sight.
+
+    The camera moves ``back`` metres away from the held corner (closer when negative),
+    along the ray from the camera through the gripper, and keeps its orientation: the
+    same towel, smaller or larger in the image, its depth farther or nearer, and the
+    sensor noise of that depth (:func:`~garment_perception.sim.camera.structured_light_noise`
+    grows with the square of the distance). No physics is run: the mesh in ``gt.npz``
+    is rendered again and traced with today's tracer. ``out`` gets ``depth_mm.png``,
+    ``depth_noisy_mm.png``, ``mask.png``, ``gt.npz``, ``edge_graph.json`` and
+    ``meta.json`` (its camera, landmarks and grippers new, ``reshot_back_m`` added).
+
+    Parameters
+    ----------
+    folder : str or path-like
+        A towel sample written by :func:`write_sample`.
+    out : str or path-like
+        The new sample's folder (created; files there are replaced).
+    back : float
+        Metres.
+    noise_seed : int, optional
+        Seed of the sensor noise (default: the sample's simulation seed).
+
+    Returns
+    -------
+    dict
+        The new ``meta.json``.
+
+    Raises
+    ------
+    GarmentPerceptionError
+        If the folder is not a towel sample, or the move would put the held corner at or
+        behind the camera.
+    """
+    from garment_perception.errors import GarmentPerceptionError
+
+    gt, meta = _stored_towel(folder)
+    pose = np.asarray(gt["camera_from_world"], dtype=np.float64)
+    held = next(iter(meta["grippers"].values()))["xyz"]
+    at = pose[:3, :3] @ np.asarray(held) + pose[:3, 3]  # the held corner, camera frame
+    ray = at / np.linalg.norm(at)
+    if at[2] + back * ray[2] <= 0.05:
+        raise GarmentPerceptionError(f"{folder}: moving the camera {back:g} m would put "
+                                     "the held corner behind it")
+    moved = pose.copy()
+    moved[:3, 3] += back * ray  # every point farther along that ray
+    scene = _stored_scene(gt, meta, moved)
+    rendering = render_scene(scene)
+    seed = meta.get("params", {}).get("seed", 0) if noise_seed is None else noise_seed
+    noisy = structured_light_noise(rendering.depth, scene.camera.K,
+                                   rng=np.random.default_rng(seed))
+    meta["camera"] = scene.camera.to_dict()
+    meta["landmarks"] = landmark_table(scene, rendering)
+    meta["grippers"] = _gripper_table(scene, rendering)
+    meta["reshot_back_m"] = float(back)
+    graph = towel_edge_graph(scene, rendering, meta["grippers"])
+    root = Path(out)
+    root.mkdir(parents=True, exist_ok=True)
+    cv2.imwrite(str(root / "depth_mm.png"), depth_to_millimetres(rendering.depth))
+    cv2.imwrite(str(root / "depth_noisy_mm.png"), depth_to_millimetres(noisy))
+    cv2.imwrite(str(root / "mask.png"), rendering.mask.astype(np.uint8) * 255)
+    _save_truth(root / "gt.npz", scene, rendering)
+    (root / "edge_graph.json").write_text(json.dumps(graph, indent=1))
+    (root / "meta.json").write_text(json.dumps(meta, indent=1))
+    return meta
