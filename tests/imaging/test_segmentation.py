@@ -7,6 +7,7 @@ from garment_perception.errors import BadImageError, EmptyMaskError, InvalidDept
 from garment_perception.imaging.depth import (
     back_project,
     depth_band_mask,
+    depth_noise,
     depth_to_metres,
     object_depth_range,
     read_intrinsics,
@@ -188,3 +189,27 @@ def test_holes_are_filled_as_scipy_fills_them():
         assert np.array_equal(fill_holes(m), ndimage.binary_fill_holes(m))
     with pytest.raises(BadImageError, match="2-D"):
         fill_holes(np.zeros((2, 2, 2), bool))
+
+
+def test_depth_noise_measures_the_sensor_not_the_surface_s_slant_or_steps():
+    rng = np.random.default_rng(1)
+    y, x = np.mgrid[0:200, 0:300]
+    surface = (1.5 + 0.004 * x + 0.002 * y).astype(np.float32)  # a slanted plane
+    surface[:, 150:] += 0.03  # and a 3 cm step: the surface's own, not noise
+    assert depth_noise(surface) < 1e-4
+    for sigma in (0.002, 0.005, 0.011):
+        noisy = surface + rng.normal(0.0, sigma, surface.shape).astype(np.float32)
+        assert depth_noise(noisy) == pytest.approx(sigma, rel=0.1)
+    # disparity steps (here 6 mm) over noise of 3 mm, as a structured-light sensor shows
+    quantised = np.round((surface + rng.normal(0.0, 0.003, surface.shape)) / 0.006) * 0.006
+    assert 0.003 < depth_noise(quantised) < 0.005
+    # only the mask's pixels are read, NaN is no measurement, too few give 0
+    noisy = surface + rng.normal(0.0, 0.01, surface.shape).astype(np.float32)
+    calm = np.zeros(surface.shape, bool)
+    calm[:, :100] = True
+    mixed = np.where(calm, surface, noisy)
+    assert depth_noise(mixed, calm) < 1e-4 and depth_noise(mixed) > 0.005
+    holes = noisy.copy()
+    holes[rng.random(holes.shape) < 0.3] = np.nan
+    assert depth_noise(holes) == pytest.approx(0.01, rel=0.1)
+    assert depth_noise(noisy[:3, :3]) == 0.0

@@ -14,8 +14,8 @@ from garment_perception.errors import EmptyMaskError, InvalidDepthError
 from garment_perception.imaging.masks import bounding_slices
 from garment_perception.imaging.segmentation import clean_mask
 
-__all__ = ["depth_to_metres", "depth_band_mask", "object_depth_range", "back_project",
-           "intrinsics_from_dict", "read_intrinsics"]
+__all__ = ["depth_to_metres", "depth_band_mask", "depth_noise", "object_depth_range",
+           "back_project", "intrinsics_from_dict", "read_intrinsics"]
 
 
 def depth_to_metres(depth) -> np.ndarray:
@@ -147,6 +147,59 @@ def _with_enclosed_holes(inside: np.ndarray, missing: np.ndarray, area: int) -> 
     out = inside.copy()
     out[box] |= kept[labels]
     return out
+
+
+def depth_noise(depth_m, mask=None, *, cap: float = 0.06) -> float:
+    """Estimate the depth noise: the standard deviation of a pixel's error, in metres.
+
+    From the second differences ``z[i-1] - 2 z[i] + z[i+1]`` along every other row and
+    column, where all three pixels are valid (and in ``mask``): a smooth surface
+    leaves them near zero however it slants, while independent noise of deviation
+    ``sigma`` gives them a mean absolute value of ``sigma * sqrt(12 / pi)``. Those of
+    ``cap`` metres or more are left out (the surface's own steps). A sensor's noise
+    grows with distance (for a Kinect or Xtion, about 3 mm at 1.4 m and 11 mm at
+    2.6 m, with disparity steps of 6 and 20 mm), so this tells how large a step between
+    neighbouring pixels the depth can still show.
+
+    Parameters
+    ----------
+    depth_m : ndarray of shape (H, W), float
+        Metres, NaN where invalid.
+    mask : ndarray of shape (H, W), bool, optional
+        The pixels to measure on (default: all valid ones).
+    cap : float, default 0.06
+        Metres.
+
+    Returns
+    -------
+    float
+        Metres; 0.0 when fewer than 100 second differences can be taken.
+
+    Notes
+    -----
+    O(HW), vectorised.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> slope = np.linspace(1.0, 2.0, 200, dtype=np.float32)[None].repeat(100, axis=0)
+    >>> depth_noise(slope) < 1e-4
+    True
+    >>> round(depth_noise(slope + rng.normal(0, 0.005, slope.shape)), 3)
+    0.005
+    """
+    z = np.asarray(depth_m, dtype=np.float32)
+    if mask is not None:
+        z = np.where(np.asarray(mask, dtype=bool), z, np.float32(np.nan))
+    # every other row and column: the same estimate in half the time
+    rows, cols = z[::2], z[:, ::2]
+    parts = [np.abs(rows[:, 2:] - 2 * rows[:, 1:-1] + rows[:, :-2]),
+             np.abs(cols[2:] - 2 * cols[1:-1] + cols[:-2])]
+    parts = [d2[d2 < cap] for d2 in parts]  # NaN compares False: three valid pixels only
+    d2 = np.concatenate(parts)
+    if len(d2) < 100:
+        return 0.0
+    return float(d2.mean(dtype=np.float64) / np.sqrt(12.0 / np.pi))
 
 
 def object_depth_range(depth, seed, *, step: float = 0.02, gap: float = 0.08,
