@@ -438,3 +438,33 @@ def test_edges_traced_from_depth_are_compared_to_foldings_within_three_pixels(mo
                   params=TopologyParameters(fold_model_tolerance=2.5))
     analyse_edge_graph(towel.graph)
     assert asked == [3.0, 2.5, 2.0]
+
+
+def test_a_towel_seen_from_far_is_read_above_the_sensor_s_noise_and_says_so():
+    from garment_perception.sim.camera import XTION_K, structured_light_noise
+    from garment_perception.sim.layered import layered_towel, render_layered_towel
+    from garment_perception.towel.edges import EdgeParameters
+
+    def first_grasp_error(towel, params=None, seed=0):
+        rendering, corners = render_layered_towel(towel, gap=0.02)
+        noisy = structured_light_noise(rendering.depth, XTION_K, rng=np.random.default_rng(seed))
+        a = analyse_towel(noisy, XTION_K, towel.graph.grasp_pixel, edge_params=params)
+        ug, vg = towel.held
+        near = min(np.linalg.norm(a.proposals[0].point - np.array(c["xyz"]))
+                   for c in corners.values()
+                   if c["uv"] in ([1 - ug, vg], [ug, 1 - vg]) and c["visible"])
+        return near, a
+
+    fixed = EdgeParameters(jump_sigmas=None)
+    misses = 0
+    for seed in range(6):  # 2.6 m away the noise is ~11 mm, the disparity steps 2 cm
+        towel = layered_towel(np.random.default_rng([21, seed]), folds=1).at_distance(2.6)
+        error, a = first_grasp_error(towel, seed=seed)
+        assert error < 0.05
+        assert a.detection.jump > 0.035 and any("depth is noisy" in w for w in a.warnings)
+        assert a.to_dict()["depth_noise_mm"] > 9
+        misses += first_grasp_error(towel, fixed, seed=seed)[0] > 0.05
+    assert misses >= 2  # a fixed 1.5 cm step takes the noise for edges
+    towel = layered_towel(np.random.default_rng([21, 0]), folds=1)  # at 1.43 m
+    _, a = first_grasp_error(towel)
+    assert a.detection.jump == 0.015 and not any("noisy" in w for w in a.warnings)

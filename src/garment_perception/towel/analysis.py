@@ -46,8 +46,8 @@ class TowelAnalysis:
     detection : EdgeDetection or None
         The front end's output (None from a graph).
     warnings : tuple of str
-        Conditions the robot should know about (towel cut by the border, no layer
-        found, ties).
+        Conditions the robot should know about (towel cut by the border, depth too
+        noisy for the layers' steps, no layer found, ties).
     seconds : dict
         Time per stage.
     """
@@ -74,6 +74,9 @@ class TowelAnalysis:
                 "corners": [c.to_dict() for c in self.corners],
                 "proposals": [p.to_dict() for p in self.proposals],
                 "warnings": list(self.warnings),
+                **({} if self.detection is None else
+                   {"depth_noise_mm": round(1000 * self.detection.noise, 2),
+                    "edge_jump_cm": round(100 * self.detection.jump, 2)}),
                 "ms": {k: round(1000 * v, 3) for k, v in self.seconds.items()}}
 
 
@@ -245,6 +248,12 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
     seconds = {k: v for k, v in detection.seconds.items() if k != "total"}
     seconds["segmentation"] = seconds.get("segmentation", 0.0) + (t1 - t0)
     warnings = _border_warning(m)
+    if detection.jump > (edge_params or EdgeParameters()).jump:
+        warnings += (f"the depth is noisy ({1000 * detection.noise:.0f} mm per pixel, as a "
+                     "depth camera's beyond about 2 m): only steps of "
+                     f"{100 * detection.jump:.1f} cm or more were taken for edges, so "
+                     "layers closer together are not told apart; a nearer camera sees "
+                     "them",)
     if grasp_pixel is None and m[0].any():
         warnings += ("the grasp point was taken as the towel's topmost point, which is on "
                      "the image border: if the gripper or arm is in view, give the grasp "

@@ -20,7 +20,12 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import shortest_path
 
-from garment_perception.imaging.depth import depth_band_mask, depth_to_metres, object_depth_range
+from garment_perception.imaging.depth import (
+    depth_band_mask,
+    depth_noise,
+    depth_to_metres,
+    object_depth_range,
+)
 from garment_perception.imaging.masks import bounding_slices
 from garment_perception.towel.graph import (
     HORIZONTAL,
@@ -46,6 +51,15 @@ class EdgeParameters:
     ----------
     jump : float
         Metres: a depth step at least this large between neighbouring pixels is an edge.
+    jump_sigmas : float or None
+        Where the depth is noisy, the step must also be this many times the noise
+        measured on the towel (:func:`~garment_perception.imaging.depth.depth_noise`),
+        so that the noise does not break into edges. The sensor-noise model's noise is
+        3.5 mm at 1.43 m (the jump stays 1.5 cm or goes up to 1.7 cm) and 11 mm at
+        2.6 m (4.4 cm). Chosen on the development towels seen from 1.1 to 2.6 m (2.5 to
+        6 tried); on the held-out layered towels from noisy depth it changed no reading
+        at 1.1 and 1.43 m and raised the first grasp within 5 cm from 75 / 61 / 12 % to
+        81 / 80 / 79 % at 1.8 / 2.2 / 2.6 m (BENCHMARKS.md). None: always ``jump``.
     tolerance : float
         Degrees, for the direction categories.
     hough_threshold, min_run, max_gap : int
@@ -60,6 +74,7 @@ class EdgeParameters:
     """
 
     jump: float = 0.015
+    jump_sigmas: float | None = 4.0
     tolerance: float = 20.0
     hough_threshold: int = 12
     min_run: int = 10
@@ -84,6 +99,11 @@ class EdgeDetection:
         Per edge pixel, the index into :data:`CATEGORIES` of its Hough run (-1: none).
     seconds : dict
         Time per stage.
+    noise : float
+        Metres: the depth noise measured on the towel.
+    jump : float
+        Metres: the depth step taken for an edge (:attr:`EdgeParameters.jump`, or more
+        where the depth is noisy).
     """
 
     graph: EdgeGraph
@@ -91,6 +111,8 @@ class EdgeDetection:
     edge_pixels: np.ndarray
     categories: np.ndarray
     seconds: dict = field(default_factory=dict)
+    noise: float = 0.0
+    jump: float = EdgeParameters.jump
 
 
 def hough_segments(edge_pixels, *, threshold: int = 12, min_run: int = 10,
@@ -461,8 +483,10 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
     # step below runs on its bounding box and the results are placed back in the frame
     # (the holes are filled from the towel's own pixels, all inside it: the same fill)
     box = bounding_slices(m, margin=4) or (slice(0, m.shape[0]), slice(0, m.shape[1]))
+    noise = depth_noise(z[box], m[box])
+    jump = p.jump if p.jump_sigmas is None else max(p.jump, p.jump_sigmas * noise)
     edge_pixels = np.zeros(m.shape, bool)
-    edge_pixels[box] = pixels = depth_edge_pixels(z[box], m[box], jump=p.jump)
+    edge_pixels[box] = pixels = depth_edge_pixels(z[box], m[box], jump=jump)
     offset = np.array([box[1].start, box[0].start], dtype=np.float64)
     t2 = time.perf_counter()
     # over the whole frame: the probabilistic transform visits the pixels in an order
@@ -515,7 +539,7 @@ def detect_towel_edges(depth, *, mask=None, grasp_pixel=None,
     return EdgeDetection(graph, m, edge_pixels, cat_map,
                          {"segmentation": t1 - t0, "edge_pixels": t2 - t1,
                           "hough": t3 - t2, "pieces_and_junctions": t4 - t3,
-                          "total": t4 - t0})
+                          "total": t4 - t0}, noise, jump)
 
 
 def _branch_points(skeleton: np.ndarray, ys: np.ndarray, xs: np.ndarray) -> np.ndarray:
