@@ -296,6 +296,13 @@ def test_the_cli_writes_layered_towels_seen_from_a_distance(tmp_path):
     meta = json.loads((tmp_path / "0000" / "meta.json").read_text())
     assert meta["params"]["px_per_m"] == pytest.approx(570.3 / 2.0)
     assert min(c["xyz"][2] for c in meta["landmarks"].values()) == pytest.approx(2.0)
+    for given, recorded in ((None, 4.0), ("0", None), ("3", 3.0)):
+        out = tmp_path / f"r{given}.json"
+        r = CliRunner().invoke(app, ["bench", "towel", "--data", str(tmp_path), "--noisy",
+                                     "--repeat", "1", "--json", str(out)]
+                               + ([] if given is None else ["--jump-sigmas", given]))
+        assert r.exit_code == 0, r.output
+        assert json.loads(out.read_text())["jump_sigmas"] == recorded
     r = CliRunner().invoke(app, ["simulate", "dataset", "--kind", "folded", "--n", "1",
                                  "--distance", "2.0", "--out", str(tmp_path / "no")])
     assert r.exit_code == 1 and "--distance is for --kind towel-layered" in r.output

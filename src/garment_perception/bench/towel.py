@@ -486,7 +486,7 @@ class _Job:
 
 def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False,
                         with_kinds: bool = False, tolerance: float = 5.0,
-                        params=None, repeat: int = 1) -> dict:
+                        params=None, edge_params=None, repeat: int = 1) -> dict:
     """Run the whole towel analysis on a folder of simulated hanging towels.
 
     Parameters
@@ -506,6 +506,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     tolerance : float
         Pixels: a found edge takes the side of the true edge this close.
     params : TopologyParameters, optional
+    edge_params : EdgeParameters, optional
+        For the depth front end (not used with ``from_graph``).
     repeat : int, default 1
         Passes over the set: each sample's time is its fastest run's (as ``timeit``
         does: the slower runs measure the machine's other work; on a shared virtual
@@ -517,7 +519,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     dict
         ``n``, ``from_graph``, ``noisy``, ``with_kinds``, ``repeat``, ``fold_model``
         (whether the folding search was on: ``params.fold_model``), ``fold_model_folds``
-        and ``fold_model_budget`` (its depth and cap), ``topology_correct``
+        and ``fold_model_budget`` (its depth and cap), ``jump_sigmas``
+        (``edge_params.jump_sigmas``), ``topology_correct``
         (count), ``topology_rate``,
         ``topology_correct_matched`` (count, chains named by their points on a true
         edge), ``ties``,
@@ -583,7 +586,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
                     depth_m = exact if not noisy else \
                         depth_to_metres(read_image(sample / "depth_noisy_mm.png"))
                     run = partial(analyse_towel, depth_m, K, truth.grasp_pixel,
-                                  params=params)
+                                  params=params, edge_params=edge_params)
             frame = None if from_graph or exact is None else depth_m
             job = _Job(sample.name, meta, truth, exact, run, frame)
             job.time()  # the first pass, on reading: a sample that fails is left out
@@ -623,6 +626,7 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "with_kinds": with_kinds and from_graph, "repeat": max(1, int(repeat)),
         "fold_model": searched.fold_model, "fold_model_folds": searched.fold_model_folds,
         "fold_model_budget": searched.fold_model_budget,
+        "jump_sigmas": (edge_params or EdgeParameters()).jump_sigmas,
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
         "topology_correct_matched": sum(r["topology_correct_matched"] for r in rows),

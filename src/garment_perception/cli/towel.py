@@ -130,10 +130,15 @@ def bench_towel(
     fold_model_budget: int = typer.Option(None, "--fold-model-budget", min=0, help="The "
                                           "most sequences of fold lines each search folds "
                                           "(0: no cap; default: TopologyParameters')."),
+    jump_sigmas: float = typer.Option(None, "--jump-sigmas", min=0.0, help="From depth: "
+                                      "an edge's depth step must be this many times the "
+                                      "measured depth noise where that beats the 1.5 cm "
+                                      "jump (0: the fixed jump; default: EdgeParameters')."),
     json_out: Path = typer.Option(None, "--json", help="Write the result here."),
 ):
     """Topology, corners and grasp proposals against the simulator's ground truth."""
     from garment_perception.bench.towel import run_towel_benchmark
+    from garment_perception.towel.edges import EdgeParameters
     from garment_perception.towel.topology import TopologyParameters
 
     options = {}  # what is not given is the library's default
@@ -141,9 +146,12 @@ def bench_towel(
         options["fold_model_folds"] = fold_model_folds
     if fold_model_budget is not None:
         options["fold_model_budget"] = fold_model_budget or None  # 0: no cap
+    edges = EdgeParameters() if jump_sigmas is None else \
+        EdgeParameters(jump_sigmas=jump_sigmas or None)  # 0: the fixed jump
     r = run_towel_benchmark(data, from_graph=from_graph, noisy=noisy, with_kinds=with_kinds,
                             repeat=repeat, params=TopologyParameters(fold_model=fold_model,
-                                                                     **options))
+                                                                     **options),
+                            edge_params=edges)
     source = ("edge graphs" + (" with hem and fold labels" if r["with_kinds"] else "")
               if from_graph else f"{'noisy' if noisy else 'exact'} depth")
     stages = ", ".join(f"{k} {v:.1f}" for k, v in r["ms_per_stage"].items() if k != "total")
