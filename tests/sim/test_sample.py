@@ -171,6 +171,13 @@ def test_reshooting_a_sample_moves_the_camera_along_its_line_of_sight(tmp_path):
     assert far.sum() < near.sum()
     gt = np.load(tmp_path / "far" / "gt.npz")
     assert np.array_equal(np.isfinite(gt["depth"]), far)
+    meta = reshoot_sample(tmp_path / "towel", tmp_path / "above", rise=0.4)
+    above = next(iter(meta["grippers"].values()))
+    assert above["pixel"][1] == pytest.approx(held["pixel"][1], abs=1e-6)  # the same row
+    cam = np.asarray(meta["camera"]["camera_from_world"])
+    assert np.linalg.norm(cam[:3, :3].T @ -cam[:3, 3]
+                          - np.linalg.inv(np.asarray(before["camera"]["camera_from_world"]))[:3, 3]
+                          - [0.0, 0.0, 0.4]) < 1e-9  # from 0.4 m higher
     with pytest.raises(GarmentPerceptionError, match="behind"):
         reshoot_sample(tmp_path / "towel", tmp_path / "x", back=-5.0)
 

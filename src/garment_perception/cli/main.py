@@ -420,10 +420,12 @@ def simulate_retrace_command(
 def simulate_reshoot_command(
     data: Path = typer.Argument(..., help="A towel dataset folder."),
     out: Path = typer.Option(..., help="Folder for the new samples (same names)."),
-    back: float = typer.Option(..., help="Metres to move the camera away from the held "
+    back: float = typer.Option(0.0, help="Metres to move the camera away from the held "
                                "corner along its line of sight (negative: closer)."),
+    rise: float = typer.Option(0.0, help="Then metres to raise it, turned to look down at "
+                               "the held corner."),
 ):
-    """Render the towel samples again from a camera moved nearer or farther (no physics)."""
+    """Render the towel samples again from a camera moved elsewhere (no physics)."""
     from garment_perception.sim.sample import reshoot_sample
 
     samples = sorted(p for p in data.iterdir() if (p / "gt.npz").is_file()
@@ -433,12 +435,13 @@ def simulate_reshoot_command(
     failed = 0
     for sample in samples:
         try:
-            reshoot_sample(sample, out / sample.name, back=back)
+            reshoot_sample(sample, out / sample.name, back=back, rise=rise)
         except (GarmentPerceptionError, ValueError, OSError) as exc:
             failed += 1
             err_console.print(f"failed {sample.name}: {escape(str(exc))}", highlight=False)
     console.print(f"wrote {len(samples) - failed} of {len(samples)} towel samples to {out}, "
-                  f"the camera {back:+g} m along its line of sight", highlight=False)
+                  f"the camera {back:+g} m along its line of sight and {rise:+g} m up",
+                  highlight=False)
     if failed:
         raise typer.Exit(1)
 def _demo_folding(out: Path) -> None:

@@ -275,7 +275,8 @@ def retrace_sample(folder) -> dict:
     return graph
 
 
-def reshoot_sample(folder, out, *, back: float, noise_seed: int | None = None) -> dict:
+def reshoot_sample(folder, out, *, back: float = 0.0, rise: float = 0.0,
+                   noise_seed: int | None = None) -> dict:
     """Write a towel sample again as seen from a camera moved along its line of sight.
 
     The camera moves ``back`` metres away from the held corner (closer when negative),
@@ -285,7 +286,11 @@ def reshoot_sample(folder, out, *, back: float, noise_seed: int | None = None) -
     grows with the square of the distance). No physics is run: the mesh in ``gt.npz``
     is rendered again and traced with today's tracer. ``out`` gets ``depth_mm.png``,
     ``depth_noisy_mm.png``, ``mask.png``, ``gt.npz``, ``edge_graph.json`` and
-    ``meta.json`` (its camera, landmarks and grippers new, ``reshot_back_m`` added).
+    ``meta.json`` (its camera, landmarks and grippers new, ``reshot_back_m`` and
+    ``reshot_rise_m`` added). With ``rise``, the camera is then raised that many metres
+    (along the world's up, the simulator's +z) and turned about its x axis to look down
+    at the held corner as steeply as it now must (the corner keeps its image row): a
+    robot's head camera looking down at the towel.
 
     Parameters
     ----------
@@ -293,7 +298,7 @@ def reshoot_sample(folder, out, *, back: float, noise_seed: int | None = None) -
         A towel sample written by :func:`write_sample`.
     out : str or path-like
         The new sample's folder (created; files there are replaced).
-    back : float
+    back, rise : float
         Metres.
     noise_seed : int, optional
         Seed of the sensor noise (default: the sample's simulation seed).
@@ -321,6 +326,14 @@ def reshoot_sample(folder, out, *, back: float, noise_seed: int | None = None) -
                                      "the held corner behind it")
     moved = pose.copy()
     moved[:3, 3] += back * ray  # every point farther along that ray
+    if rise:
+        up = pose[:3, :3] @ [0.0, 0.0, 1.0]  # the world's up in the camera frame
+        before = at + back * ray
+        after = before - rise * up  # the corner seen from a camera risen by `rise`
+        turn = np.arctan2(after[1], after[2]) - np.arctan2(before[1], before[2])
+        c, s = np.cos(turn), np.sin(turn)
+        tilt = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])  # about x
+        moved[:3] = tilt @ (moved[:3] - np.c_[np.zeros((3, 3)), rise * up])
     scene = _stored_scene(gt, meta, moved)
     rendering = render_scene(scene)
     seed = meta.get("params", {}).get("seed", 0) if noise_seed is None else noise_seed
@@ -330,6 +343,7 @@ def reshoot_sample(folder, out, *, back: float, noise_seed: int | None = None) -
     meta["landmarks"] = landmark_table(scene, rendering)
     meta["grippers"] = _gripper_table(scene, rendering)
     meta["reshot_back_m"] = float(back)
+    meta["reshot_rise_m"] = float(rise)
     graph = towel_edge_graph(scene, rendering, meta["grippers"])
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
