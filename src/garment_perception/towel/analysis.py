@@ -168,7 +168,11 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
         principal point until ``up`` points to its top (exact for square pixels), read,
         and the answer turned back (pixels in the input image, 3D points in the input
         camera's frame; the edge categories in the JSON and the picture are then read
-        in the input image). By default the camera is taken as upright.
+        in the input image). A camera looking down or up (``up`` with a component along
+        the line of sight) is not levelled: on simulated towels seen from 13 and 27
+        degrees above, levelling the image (a homography, the depth rescaled) named
+        fewer sides right, not more (BENCHMARKS.md). By default the camera is taken as
+        upright.
     edge_params : EdgeParameters, optional
     params : TopologyParameters, optional
     working_width : int or None, default 640
