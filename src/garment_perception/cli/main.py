@@ -444,6 +444,8 @@ def simulate_reshoot_command(
                   highlight=False)
     if failed:
         raise typer.Exit(1)
+
+
 def _demo_folding(out: Path) -> None:
     """Fold each shipped unfolded outline along a seeded random line; detect the folds."""
     from garment_perception.bench.folding import fold_trials, outline_mask, score_axis

@@ -157,7 +157,7 @@ def depth_noise(depth_m, mask=None, *, cap: float = 0.06) -> float:
     leaves them near zero however it slants, while independent noise of deviation
     ``sigma`` gives them a mean absolute value of ``sigma * sqrt(12 / pi)``. Those of
     ``cap`` metres or more are left out (the surface's own steps). A sensor's noise
-    grows with distance (for a Kinect or Xtion, about 3 mm at 1.4 m and 11 mm at
+    grows with distance (for a Kinect or Xtion, about 3.5 mm at 1.4 m and 11 mm at
     2.6 m, with disparity steps of 6 and 20 mm), so this tells how large a step between
     neighbouring pixels the depth can still show.
 

@@ -277,7 +277,7 @@ def retrace_sample(folder) -> dict:
 
 def reshoot_sample(folder, out, *, back: float = 0.0, rise: float = 0.0,
                    noise_seed: int | None = None) -> dict:
-    """Write a towel sample again as seen from a camera moved along its line of sight.
+    """Write a towel sample again as seen from a camera moved farther, nearer or higher.
 
     The camera moves ``back`` metres away from the held corner (closer when negative),
     along the ray from the camera through the gripper, and keeps its orientation: the

@@ -253,8 +253,8 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
     seconds["segmentation"] = seconds.get("segmentation", 0.0) + (t1 - t0)
     warnings = _border_warning(m)
     if detection.jump > (edge_params or EdgeParameters()).jump:
-        warnings += (f"the depth is noisy ({1000 * detection.noise:.0f} mm per pixel, as a "
-                     "depth camera's beyond about 2 m): only steps of "
+        warnings += (f"the depth is noisy ({1000 * detection.noise:.0f} mm per pixel; a "
+                     "Kinect-class camera shows that from about 1.8 m): only steps of "
                      f"{100 * detection.jump:.1f} cm or more were taken for edges, so "
                      "layers closer together are not told apart; a nearer camera sees "
                      "them",)

@@ -58,7 +58,7 @@ class EdgeParameters:
         3.5 mm at 1.43 m (the jump stays 1.5 cm or goes up to 1.7 cm) and 11 mm at
         2.6 m (4.4 cm). Chosen on the development towels seen from 1.1 to 2.6 m (2.5 to
         6 tried); on the held-out layered towels from noisy depth it changed no reading
-        at 1.1 and 1.43 m and raised the first grasp within 5 cm from 75 / 61 / 12 % to
+        at 1.1 and 1.43 m and raised the first grasp within 5 cm from 75 / 61 / 11 % to
         81 / 80 / 79 % at 1.8 / 2.2 / 2.6 m (BENCHMARKS.md). None: always ``jump``.
     tolerance : float
         Degrees, for the direction categories.
