@@ -84,6 +84,12 @@ def test_no_towel_in_view_is_a_clear_error():
         analyse_towel(np.ones((4, 4, 3), np.float32))
 
 
+def test_depth_in_other_units_than_millimetres_is_warned_about():
+    assert not any("millimetres" in w for w in analyse_towel(_flat_towel(), K, (160, 20)).warnings)
+    tenths = analyse_towel(_flat_towel(mm=14000), K, (160, 20))  # 1.4 m in 0.1 mm units
+    assert any("14 m away" in w and "millimetres" in w for w in tenths.warnings)
+
+
 def test_a_towel_cut_by_the_border_is_analysed_with_a_warning():
     corners = np.array([[160, 20], [-40, 120], [170, 230], [250, 150]], np.int32)
     a = analyse_towel(_flat_towel(corners), K, (160, 20))

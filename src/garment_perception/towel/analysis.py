@@ -31,6 +31,8 @@ from garment_perception.towel.topology import TopologyParameters, TowelTopology,
 
 __all__ = ["TowelAnalysis", "analyse_edge_graph", "analyse_towel", "top_of_mask"]
 
+_FARTHEST_M = 6.0  # past the range of the depth cameras a robot holds a towel before
+
 
 @dataclass(frozen=True, eq=False)
 class TowelAnalysis:
@@ -47,7 +49,8 @@ class TowelAnalysis:
         The front end's output (None from a graph).
     warnings : tuple of str
         Conditions the robot should know about (towel cut by the border, depth too
-        noisy for the layers' steps, no layer found, ties).
+        noisy for the layers' steps or the towel farther than a depth camera reaches,
+        no layer found, ties).
     seconds : dict
         Time per stage.
     """
@@ -252,6 +255,11 @@ def analyse_towel(depth, K=None, grasp_pixel=None, *, mask=None, up=None,
     seconds = {k: v for k, v in detection.seconds.items() if k != "total"}
     seconds["segmentation"] = seconds.get("segmentation", 0.0) + (t1 - t0)
     warnings = _border_warning(m)
+    distance = float(np.median(z[m][::16]))
+    if distance > _FARTHEST_M:
+        warnings += (f"the towel is {distance:.0f} m away, beyond a depth camera's range: "
+                     "is the depth in millimetres? (16-bit depth in units of 0.1 mm reads "
+                     "ten times too far: pass float metres)",)
     if detection.jump > (edge_params or EdgeParameters()).jump:
         warnings += (f"the depth is noisy ({1000 * detection.noise:.0f} mm per pixel; a "
                      "Kinect-class camera shows that from about 1.8 m): only steps of "
