@@ -474,3 +474,27 @@ def test_a_towel_seen_from_far_is_read_above_the_sensor_s_noise_and_says_so():
     towel = layered_towel(np.random.default_rng([21, 0]), folds=1)  # at 1.43 m
     _, a = first_grasp_error(towel)
     assert a.detection.jump == 0.015 and not any("noisy" in w for w in a.warnings)
+
+
+def test_warm_up_loads_every_kernel_a_depth_frame_needs():
+    import subprocess
+    import sys
+
+    code = """
+import numpy as np, numba
+from garment_perception.sim.camera import XTION_K, structured_light_noise
+from garment_perception.sim.layered import layered_towel, render_layered_towel
+from garment_perception.towel import _folds_nb, analyse_towel, warm_up
+kernels = [k for k in vars(_folds_nb).values() if isinstance(k, numba.core.registry.CPUDispatcher)]
+warm_up()
+loaded = [len(k.signatures) for k in kernels]
+for seed in range(4):  # other towels, through the noise model
+    towel = layered_towel(np.random.default_rng([5, seed]), folds=seed % 4)
+    rendering, _ = render_layered_towel(towel)
+    noisy = structured_light_noise(rendering.depth, XTION_K, rng=np.random.default_rng(seed))
+    analyse_towel(noisy, XTION_K, towel.graph.grasp_pixel)
+print(sum(loaded), [len(k.signatures) for k in kernels] == loaded)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert int(out[0]) >= 10 and out[1] == "True"  # nothing left to load on a later frame

@@ -35,6 +35,9 @@ class TowelLoop:
         Intrinsics, for the 3D grasp points.
     grasp_pixel : array_like of shape (2,), optional
         Where the towel is held; default: its topmost point in each frame.
+    warm_up : bool, default True
+        Load the analysis's compiled kernels now (:func:`~garment_perception.towel.warm_up`,
+        a few hundred milliseconds), not on a later frame.
 
     Examples
     --------
@@ -47,10 +50,14 @@ class TowelLoop:
     'depth image has no valid pixel (all zero or NaN)'
     """
 
-    def __init__(self, K=None, grasp_pixel=None):
+    def __init__(self, K=None, grasp_pixel=None, *, warm_up: bool = True):
         self.K = K
         self.grasp_pixel = grasp_pixel
         self.index = 0
+        if warm_up:
+            from garment_perception.towel import warm_up as load_kernels
+
+            load_kernels()
 
     def process(self, frame) -> TowelFrame:
         """Read one depth frame; a frame that cannot be read gives a message, not an error."""

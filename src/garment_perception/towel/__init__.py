@@ -8,11 +8,16 @@ layers lie on the unfolded towel (:mod:`~.arrangement`), which edge is which sid
 report the folding of the unfolded towel that shows the edges seen, :mod:`~.synthesis`),
 corners and grasp proposals
 (:mod:`~.grasp`), and the one-call entry points :func:`analyse_towel` (depth image) and
-:func:`analyse_edge_graph` (a graph given by hand, the report's protocol)
-(:mod:`~.analysis`).
+:func:`analyse_edge_graph` (a graph given by hand, the report's protocol), with
+:func:`warm_up` for a camera loop (:mod:`~.analysis`).
 """
 
-from garment_perception.towel.analysis import TowelAnalysis, analyse_edge_graph, analyse_towel
+from garment_perception.towel.analysis import (
+    TowelAnalysis,
+    analyse_edge_graph,
+    analyse_towel,
+    warm_up,
+)
 from garment_perception.towel.arrangement import LayerArrangement, arrange_layers
 from garment_perception.towel.graph import (
     HORIZONTAL,
@@ -64,4 +69,5 @@ __all__ = [
     "read_edge_graph",
     "split_by_direction",
     "towel_topology",
+    "warm_up",
 ]

@@ -29,7 +29,7 @@ from garment_perception.towel.graph import EdgeGraph
 from garment_perception.towel.grasp import grasp_proposals, visible_corners
 from garment_perception.towel.topology import TopologyParameters, TowelTopology, towel_topology
 
-__all__ = ["TowelAnalysis", "analyse_edge_graph", "analyse_towel", "top_of_mask"]
+__all__ = ["TowelAnalysis", "analyse_edge_graph", "analyse_towel", "top_of_mask", "warm_up"]
 
 _FARTHEST_M = 6.0  # past the range of the depth cameras a robot holds a towel before
 
@@ -391,3 +391,29 @@ def analyse_edge_graph(graph: EdgeGraph, *, depth=None, K=None,
     z = None if depth is None else depth_to_metres(depth)
     topology = towel_topology(graph, params=params, depth_m=z)
     return _finish(topology, z, K, None if z is None else z > 0, None, (), {}, t0)
+
+
+def warm_up() -> float:
+    """Load the analysis's compiled kernels now; return the seconds it took.
+
+    The folding search's kernels are compiled once and cached on disk, but each process
+    loads them when it first calls them: a few hundred milliseconds on the first frame
+    that needs them, often not the first frame of a loop (a flat towel needs none). A
+    camera loop calls this before its first frame, so that every frame keeps to the
+    camera's period (:class:`~garment_perception.live.TowelLoop` does). It reads one
+    generated towel hanging with two folds
+    (:func:`~garment_perception.sim.layered.layered_towel`, rendered flat layer by
+    layer), which calls every kernel the analysis of a depth image uses.
+
+    Examples
+    --------
+    >>> warm_up() < 30.0
+    True
+    """
+    from garment_perception.sim.layered import layered_towel, render_layered_towel
+
+    t0 = time.perf_counter()
+    towel = layered_towel(np.random.default_rng([0, 0]), folds=2)
+    rendering, _ = render_layered_towel(towel)
+    analyse_towel(rendering.depth, None, towel.graph.grasp_pixel)
+    return time.perf_counter() - t0
