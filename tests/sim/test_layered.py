@@ -302,7 +302,13 @@ def test_the_cli_writes_layered_towels_seen_from_a_distance(tmp_path):
                                      "--repeat", "1", "--json", str(out)]
                                + ([] if given is None else ["--jump-sigmas", given]))
         assert r.exit_code == 0, r.output
-        assert json.loads(out.read_text())["jump_sigmas"] == recorded
+        result = json.loads(out.read_text())
+        assert result["jump_sigmas"] == recorded
+        assert result["per_towel"][0]["depth_noise_mm"] > 5  # 2 m away, through the noise
+        raised = result["per_towel"][0]["edge_jump_cm"] > 1.5
+        assert result["jump_raised"] == raised and (given == "0") != raised
+        assert ("raised the depth step for an edge on 1 of 1 frames"
+                in " ".join(r.output.split())) == raised
     r = CliRunner().invoke(app, ["simulate", "dataset", "--kind", "folded", "--n", "1",
                                  "--distance", "2.0", "--out", str(tmp_path / "no")])
     assert r.exit_code == 1 and "--distance is for --kind towel-layered" in r.output

@@ -520,7 +520,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         ``n``, ``from_graph``, ``noisy``, ``with_kinds``, ``repeat``, ``fold_model``
         (whether the folding search was on: ``params.fold_model``), ``fold_model_folds``
         and ``fold_model_budget`` (its depth and cap), ``jump_sigmas``
-        (``edge_params.jump_sigmas``), ``topology_correct``
+        (``edge_params.jump_sigmas``), ``jump_raised`` (frames whose depth step for an
+        edge was raised above ``edge_params.jump`` by their noise), ``topology_correct``
         (count), ``topology_rate``,
         ``topology_correct_matched`` (count, chains named by their points on a true
         edge), ``ties``,
@@ -547,7 +548,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         baseline run on it right after; these stay put when the machine slows down;
         None from graphs),
         ``repeat``, ``per_towel`` (each sample's scores, its ``ms`` and, from depth,
-        its ``ratio_to_baseline``), ``skipped`` (not held by a corner)
+        its ``ratio_to_baseline``, ``depth_noise_mm`` and ``edge_jump_cm``), ``skipped``
+        (not held by a corner)
         and ``failures``.
     """
     from garment_perception.imaging.depth import depth_to_metres
@@ -609,10 +611,13 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         if job.exact is None or "pieces" in job.meta:  # the layered towels
             row["arrangement_correct"] = score_arrangement(analysis.topology, job.meta)
         folds = job.meta.get("params", {}).get("folds")  # known for the layered sets
+        d = analysis.detection  # from depth: the noise seen and the step taken for an edge
         rows.append({"sample": job.name, **({} if folds is None else {"folds": folds}),
                      **row, "ms": 1000 * analysis.seconds["total"],
                      **({"ratio_to_baseline": ratios[-1]} if job.frame is not None
-                        else {})})
+                        else {}),
+                     **({} if d is None else {"depth_noise_mm": 1000 * d.noise,
+                                              "edge_jump_cm": 100 * d.jump})})
         timings.append(analysis.seconds)
     n = len(rows)
     scored = [r for r in rows if "grasp_success" in r]  # those with a depth image
@@ -627,6 +632,8 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
         "fold_model": searched.fold_model, "fold_model_folds": searched.fold_model_folds,
         "fold_model_budget": searched.fold_model_budget,
         "jump_sigmas": (edge_params or EdgeParameters()).jump_sigmas,
+        "jump_raised": sum(r["edge_jump_cm"] > 100 * (edge_params or EdgeParameters()).jump
+                           for r in rows if "edge_jump_cm" in r),
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,
         "topology_correct_matched": sum(r["topology_correct_matched"] for r in rows),

@@ -176,6 +176,8 @@ def bench_towel(
         (f"; {r['ratio_to_baseline']:.1f} times OpenCV's blur, Canny and Hough on the frame, "
          f"{r['baseline_ms_per_frame']:.2f} ms, {r['ratio_to_baseline_p95']:.1f} times at the "
          f"95th percentile, {r['ratio_to_baseline_max']:.1f} at the slowest")
+    raised = f"; the noise raised the depth step for an edge on {r['jump_raised']} of " \
+        f"{r['n']} frames" if r["jump_raised"] else ""
     premise = "" if r["lowest_is_corner"] is None else \
         (f" (of the {r['lowest_is_corner']} whose lowest point is the opposite corner, "
          f"{r['topology_correct_lowest_is_corner']})")
@@ -188,7 +190,7 @@ def bench_towel(
                   f"{r['ms_per_frame']:.1f} ms per frame ({stages} ms{baseline}; 95th "
                   f"percentile {r['ms_per_frame_p95']:.1f}, slowest "
                   f"{r['ms_per_frame_max']:.1f}); {len(r['skipped'])} skipped, "
-                  f"{len(r['failures'])} failed",
+                  f"{len(r['failures'])} failed{raised}",
                   highlight=False)
     for f in r["failures"]:
         console.print(f"  failed {f['sample']}: {f['error']}", highlight=False)
