@@ -626,13 +626,14 @@ def run_towel_benchmark(folder, *, from_graph: bool = False, noisy: bool = False
     chains = sum(r["grasp_chains"] for r in rows)
     stages = list(timings[0]) if timings else []
     searched = params or TopologyParameters()
+    edges = edge_params or EdgeParameters()
     return {
         "n": n, "from_graph": from_graph, "noisy": noisy and not from_graph,
         "with_kinds": with_kinds and from_graph, "repeat": max(1, int(repeat)),
         "fold_model": searched.fold_model, "fold_model_folds": searched.fold_model_folds,
         "fold_model_budget": searched.fold_model_budget,
-        "jump_sigmas": (edge_params or EdgeParameters()).jump_sigmas,
-        "jump_raised": sum(r["edge_jump_cm"] > 100 * (edge_params or EdgeParameters()).jump
+        "jump_sigmas": edges.jump_sigmas,
+        "jump_raised": sum(r["edge_jump_cm"] > 100 * edges.jump
                            for r in rows if "edge_jump_cm" in r),
         "topology_correct": sum(r["topology_correct"] for r in rows),
         "topology_rate": sum(r["topology_correct"] for r in rows) / n if n else 0.0,

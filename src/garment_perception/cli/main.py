@@ -390,6 +390,18 @@ def simulate_dataset_command(
         raise typer.Exit(1)
 
 
+def _each_sample(samples: list, action) -> int:
+    """Run ``action`` on each sample folder; print a line for each that fails, count them."""
+    failed = 0
+    for sample in samples:
+        try:
+            action(sample)
+        except (GarmentPerceptionError, ValueError, OSError) as exc:
+            failed += 1
+            err_console.print(f"failed {sample.name}: {escape(str(exc))}", highlight=False)
+    return failed
+
+
 @simulate_app.command("retrace")
 @_one_line_errors
 def simulate_retrace_command(
@@ -402,13 +414,7 @@ def simulate_retrace_command(
         sorted(p for p in data.iterdir() if (p / "edge_graph.json").is_file())
     if not samples:
         raise GarmentPerceptionError(f"no towel samples (edge_graph.json) in {data}")
-    failed = 0
-    for sample in samples:
-        try:
-            retrace_sample(sample)
-        except (GarmentPerceptionError, ValueError, OSError) as exc:
-            failed += 1
-            err_console.print(f"failed {sample.name}: {escape(str(exc))}", highlight=False)
+    failed = _each_sample(samples, retrace_sample)
     console.print(f"retraced {len(samples) - failed} of {len(samples)} towel samples in "
                   f"{data}", highlight=False)
     if failed:
@@ -432,13 +438,8 @@ def simulate_reshoot_command(
                      and (p / "edge_graph.json").is_file()) if data.is_dir() else []
     if not samples:
         raise GarmentPerceptionError(f"no towel samples (edge_graph.json, gt.npz) in {data}")
-    failed = 0
-    for sample in samples:
-        try:
-            reshoot_sample(sample, out / sample.name, back=back, rise=rise)
-        except (GarmentPerceptionError, ValueError, OSError) as exc:
-            failed += 1
-            err_console.print(f"failed {sample.name}: {escape(str(exc))}", highlight=False)
+    failed = _each_sample(samples, lambda sample: reshoot_sample(
+        sample, out / sample.name, back=back, rise=rise))
     console.print(f"wrote {len(samples) - failed} of {len(samples)} towel samples to {out}, "
                   f"the camera {back:+g} m along its line of sight and {rise:+g} m up",
                   highlight=False)
